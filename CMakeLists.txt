@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.22)
+project(trajbench VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TRAJBENCH_WERROR "Treat compiler warnings as errors (the CI build)" OFF)
+option(TRAJBENCH_BUILD_TESTS "Build the test suite" ON)
+option(TRAJBENCH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# Plugins go where the installed layout puts them, relative to bin/, so that
+# build/bin/trajbench finds build/lib/trajbench/plugins without any path.
+set(TRAJBENCH_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/trajbench/plugins)
+set(TRAJBENCH_PLUGIN_OUTPUT_DIR ${PROJECT_BINARY_DIR}/lib/trajbench/plugins)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Boost.Odeint is header-only.
+
+# Project warnings; applied to every target of this tree, never exported.
+add_library(trajbench_warnings INTERFACE)
+target_compile_options(trajbench_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${TRAJBENCH_WERROR}>:-Werror>)
+
+include(cmake/TrajbenchPlugin.cmake)
+
+add_subdirectory(core)
+add_subdirectory(problems)
+add_subdirectory(plugins)
+
+if(TRAJBENCH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRAJBENCH_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/trajbenchConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/trajbenchConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/trajbenchConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/trajbenchConfig.cmake
+              ${PROJECT_BINARY_DIR}/trajbenchConfigVersion.cmake
+              cmake/TrajbenchPlugin.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)
+install(EXPORT trajbenchTargets NAMESPACE trajbench::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)

@@ -1,0 +1,41 @@
+# The SDK: headers plus a small static, position-independent library linked
+# into the host and into every plugin. Installed with CMake config files so
+# that find_package(trajbench) works for plugins built out of tree.
+add_library(trajbench_sdk STATIC
+  src/sdk/derivative_check.cpp
+  src/sdk/options.cpp
+  src/sdk/problem.cpp
+  src/sdk/status.cpp
+  src/sdk/trajectory.cpp)
+add_library(trajbench::sdk ALIAS trajbench_sdk)
+set_target_properties(trajbench_sdk PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  EXPORT_NAME sdk)
+target_include_directories(trajbench_sdk PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(trajbench_sdk PUBLIC cxx_std_20)
+target_link_libraries(trajbench_sdk PUBLIC Eigen3::Eigen
+                      PRIVATE $<BUILD_INTERFACE:trajbench_warnings>)
+install(TARGETS trajbench_sdk EXPORT trajbenchTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/trajbench DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The host: plugin loader and registry, metrics, one run, JSON output.
+add_library(trajbench_host STATIC
+  src/host/loader.cpp
+  src/host/metrics.cpp
+  src/host/provenance.cpp
+  src/host/run.cpp)
+target_include_directories(trajbench_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(trajbench_host
+  PUBLIC trajbench_sdk nlohmann_json::nlohmann_json
+  PRIVATE trajbench_warnings fmt::fmt Boost::headers ${CMAKE_DL_LIBS})
+target_compile_definitions(trajbench_host PRIVATE
+  TRAJBENCH_VERSION="${PROJECT_VERSION}"
+  TRAJBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(trajbench cli/main.cpp)
+target_link_libraries(trajbench PRIVATE trajbench_host trajbench_warnings
+                      fmt::fmt CLI11::CLI11)
+install(TARGETS trajbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

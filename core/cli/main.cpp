@@ -1,0 +1,178 @@
+// The trajbench command.
+//
+//   trajbench plugins   every plugin found, and every library that failed
+//   trajbench problems  every problem with dimensions, horizon, reference
+//   trajbench solve     one run, as a readable block or --json
+//
+// Exit codes: 0 success (for solve: the run completed, whatever its status);
+// 1 the run could not complete (a plugin failed to create or initialize);
+// 2 a usage error (unknown plugin, option key, malformed value).
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <iostream>
+
+#include "host/loader.h"
+#include "host/run.h"
+
+namespace {
+
+using trajbench::PluginKind;
+using trajbench::host::Registry;
+
+std::string Capabilities(uint64_t c) {
+  std::string s;
+  auto add = [&](uint64_t bit, const char* name) {
+    if (c & bit) s += (s.empty() ? "" : ",") + std::string(name);
+  };
+  add(trajbench::kSupportsFreeFinalTime, "free-final-time");
+  add(trajbench::kSupportsPathConstraints, "path-constraints");
+  add(trajbench::kSupportsBounds, "bounds");
+  add(trajbench::kNeedsExactHessian, "needs-exact-hessian");
+  add(trajbench::kNeedsDenseDerivatives, "dense");
+  add(trajbench::kProvidesHessian, "provides-hessian");
+  return s.empty() ? "-" : s;
+}
+
+int ListPlugins(const Registry& registry, bool verbose) {
+  fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n", "kind", "name", "version",
+             "backend", "file");
+  for (const auto& p : registry.plugins()) {
+    fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n", trajbench::PluginKindName(p.kind),
+               p.name, p.version, p.backend_version.empty() ? "-" : p.backend_version,
+               p.path);
+    if (verbose) {
+      fmt::print("    {} [capabilities: {}]\n", p.description,
+                 Capabilities(p.capabilities));
+      for (const auto& o : p.options) {
+        fmt::print("    --option {}.{}=<{}> (default '{}'): {}\n", p.name, o.name,
+                   trajbench::OptionTypeName(o.type), o.default_value,
+                   o.description);
+      }
+      if (p.accepts_extra_options) {
+        fmt::print("    --option {}.<any option of the backend>\n", p.name);
+      }
+    }
+  }
+  if (!registry.failures().empty()) {
+    fmt::print("\nfailed to load:\n");
+    for (const auto& f : registry.failures()) {
+      fmt::print("  {}\n    {}\n", f.path, f.reason);
+    }
+  }
+  fmt::print("\nsearched: ");
+  for (const auto& d : registry.searched()) fmt::print("{} ", d);
+  fmt::print("\n");
+  return 0;
+}
+
+int ListProblems(const Registry& registry) {
+  fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem", "nx",
+             "nu", "path", "horizon", "N", "reference", "source");
+  for (const auto& p : registry.plugins()) {
+    if (p.kind != PluginKind::kProblem) continue;
+    try {
+      auto problem = Registry::Create<trajbench::Problem>(p, {});
+      const auto& info = problem->info();
+      std::string horizon =
+          info.free_final_time
+              ? fmt::format("free [{:g}, {:g}]", info.final_time_min,
+                            info.final_time_max)
+              : fmt::format("T = {:g}", info.final_time);
+      std::string ref = "-", source = "-";
+      if (info.has_reference) {
+        ref = fmt::format("{:.10g} ({})", info.reference.objective,
+                          trajbench::ReferenceKindName(info.reference.kind));
+        source = info.reference.source;
+      }
+      if (info.has_analytic_solution) ref += " +x*(t)";
+      fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", p.name,
+                 info.nx(), info.nu(), info.num_path, horizon,
+                 info.default_intervals, ref, source);
+    } catch (const std::exception& e) {
+      fmt::print("{:<20} (cannot instantiate: {})\n", p.name, e.what());
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajbench: a benchmark harness for trajectory optimization"};
+  app.require_subcommand(1);
+  std::vector<std::string> plugin_dirs;
+  auto add_dirs = [&](CLI::App* cmd) {
+    cmd->add_option("--plugin-dir", plugin_dirs,
+                    "Search this directory for plugins first (repeatable)");
+  };
+
+  bool verbose = false;
+  auto* plugins = app.add_subcommand("plugins", "List plugins and load failures");
+  add_dirs(plugins);
+  plugins->add_flag("-v,--verbose", verbose, "Show options and capabilities");
+
+  auto* problems = app.add_subcommand("problems", "List problems");
+  add_dirs(problems);
+
+  trajbench::host::RunSpec spec;
+  bool json = false;
+  auto* solve = app.add_subcommand("solve", "Run one cell and print its metrics");
+  add_dirs(solve);
+  solve->add_option("--problem", spec.problem, "Problem name")->required();
+  solve->add_option("--transcription", spec.transcription, "Transcription")
+      ->required();
+  solve->add_option("--solver", spec.solver, "Solver name")->required();
+  solve->add_option("--intervals", spec.intervals,
+                    "Number of mesh intervals N (default: the problem's)")
+      ->check(CLI::PositiveNumber);
+  solve->add_option("--init", spec.initializer, "Initializer name")
+      ->default_val("linear");
+  solve->add_option("--option", spec.options,
+                    "plugin.key=value, for any plugin of the run (repeatable)");
+  solve->add_option("--tolerance", spec.settings.optimality_tolerance,
+                    "Optimality tolerance mapped onto every solver")
+      ->default_val(spec.settings.optimality_tolerance);
+  solve->add_option("--feasibility-tolerance", spec.settings.feasibility_tolerance,
+                    "Constraint violation tolerance mapped onto every solver")
+      ->default_val(spec.settings.feasibility_tolerance);
+  solve->add_option("--max-iterations", spec.settings.max_iterations)
+      ->default_val(spec.settings.max_iterations);
+  solve->add_option("--time-limit", spec.settings.max_wall_time,
+                    "Solver-side wall time limit in seconds (0: none)")
+      ->default_val(spec.settings.max_wall_time);
+  solve->add_flag("--json", json, "Print one JSON object");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "trajbench: " << e.what() << "\n";
+    return 2;
+  }
+
+  Registry registry;
+  registry.LoadAll(plugin_dirs);
+  try {
+    if (plugins->parsed()) return ListPlugins(registry, verbose);
+    if (problems->parsed()) return ListProblems(registry);
+    auto result = trajbench::host::RunOne(registry, spec);
+    if (json) {
+      std::cout << trajbench::host::ToJson(result).dump(2) << "\n";
+    } else {
+      std::cout << trajbench::host::ToText(result);
+    }
+    if (!result.error.empty()) {
+      std::cerr << "trajbench: " << result.error << "\n";
+      return 1;
+    }
+    return 0;
+  } catch (const trajbench::host::UsageError& e) {
+    std::cerr << "trajbench: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,108 @@
+// The NLP contract (design.md section 4), shaped like Ipopt's TNLP so that a
+// solver plugin is a thin adapter:
+//
+//   min_z f(z)  s.t.  z_l <= z <= z_u,  g_l <= g(z) <= g_u,
+//
+// with n variables and m constraints. The Jacobian of g and the Hessian of
+// the Lagrangian  L = obj_factor * f(z) + lambda^T g(z)  are sparse triplets
+// (row, column, value), 0-based. Their structure is fixed when the NLP is
+// built; evaluations only write values, in the order of the structure.
+// Duplicate (row, column) entries are summed. The Hessian gives only the
+// lower triangle (row >= column). Infinite bounds are +-kInfinity.
+//
+// Every method is noexcept and crosses the plugin boundary with plain data:
+// an evaluation returns EvalStatus, and after a failed one last_error()
+// explains it. Evaluations allocate nothing (every buffer lives in the NLP,
+// allocated when it is built), so an Nlp is not thread-safe: one solver
+// thread at a time.
+#ifndef TRAJBENCH_NLP_H_
+#define TRAJBENCH_NLP_H_
+
+#include <exception>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "trajbench/status.h"
+#include "trajbench/trajectory.h"
+
+namespace trajbench {
+
+struct NlpDims {
+  int n = 0;         // Variables.
+  int m = 0;         // Constraints.
+  int nnz_jac = 0;   // Entries of the constraint Jacobian's structure.
+  int nnz_hess = 0;  // Entries of the Lagrangian Hessian's lower triangle.
+};
+
+class Nlp {
+ public:
+  virtual ~Nlp() = default;
+
+  virtual NlpDims dims() const noexcept = 0;
+  // Arrays of size n (z_l, z_u) and m (g_l, g_u).
+  virtual void Bounds(double* z_l, double* z_u, double* g_l,
+                      double* g_u) const noexcept = 0;
+  virtual void InitialPoint(double* z) const noexcept = 0;
+  // Arrays of size nnz_jac.
+  virtual void JacobianStructure(int* rows, int* cols) const noexcept = 0;
+  // False if the NLP provides no Hessian (the solver must approximate).
+  virtual bool has_hessian() const noexcept = 0;
+  // Arrays of size nnz_hess; lower triangle.
+  virtual void HessianStructure(int* rows, int* cols) const noexcept = 0;
+
+  virtual EvalStatus EvalF(const double* z, double* f) noexcept = 0;
+  virtual EvalStatus EvalGradF(const double* z, double* grad) noexcept = 0;
+  virtual EvalStatus EvalG(const double* z, double* g) noexcept = 0;
+  virtual EvalStatus EvalJacobian(const double* z, double* values) noexcept = 0;
+  // lambda has m entries.
+  virtual EvalStatus EvalHessian(const double* z, double obj_factor,
+                                 const double* lambda,
+                                 double* values) noexcept = 0;
+
+  // Explanation of the last evaluation that did not return kOk. Owned by the
+  // NLP, valid until its next evaluation.
+  virtual const char* last_error() const noexcept = 0;
+};
+
+// An NLP made by a transcription: it can also turn a point back into the
+// continuous trajectory its discretization implies.
+class TranscribedNlp : public Nlp {
+ public:
+  // Fills `out` from the point z (n entries). EvalError if the dynamics
+  // cannot be evaluated there.
+  virtual EvalStatus ToTrajectory(const double* z,
+                                  Trajectory* out) const noexcept = 0;
+};
+
+// Throw this from an evaluation hook of an SDK base class for a point where
+// the function is undefined; it becomes EvalStatus::kEvalError. Any other
+// exception becomes kFatal.
+class EvalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+namespace internal {
+// Runs `body` (returning EvalStatus), turning exceptions into statuses and
+// messages. The SDK's boundary glue; never lets an exception escape.
+template <class Body>
+EvalStatus GuardEval(std::string* error, Body&& body) noexcept {
+  try {
+    return body();
+  } catch (const EvalError& e) {
+    *error = e.what();
+    return EvalStatus::kEvalError;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return EvalStatus::kFatal;
+  } catch (...) {
+    *error = "unknown exception";
+    return EvalStatus::kFatal;
+  }
+}
+}  // namespace internal
+
+}  // namespace trajbench
+
+#endif  // TRAJBENCH_NLP_H_

@@ -1,0 +1,321 @@
+// OcpProblem<Model>: a Problem from a model written once, templated on the
+// scalar. Every derivative comes from forward-mode automatic differentiation
+// with Eigen's AutoDiffScalar, fixed-size: first derivatives with one level,
+// Hessians with two nested levels (forward over forward).
+//
+// A model is a class with
+//
+//   static constexpr int kStates = ...;    // nx
+//   static constexpr int kControls = ...;  // nu
+//   static constexpr int kPath = ...;      // optional, default 0
+//   static trajbench::PluginMeta Meta();   // name, version, parameters
+//   explicit Model(const trajbench::Options& parameters);
+//   trajbench::ProblemInfo Info() const;   // everything but the math
+//   template <class S> Vec<S, kStates> Dynamics(const S& t,
+//       const Vec<S, kStates>& x, const Vec<S, kControls>& u) const;
+//   template <class S> S RunningCost(const S& t, const Vec<S, kStates>& x,
+//       const Vec<S, kControls>& u) const;
+//   template <class S> S TerminalCost(const S& tf,
+//       const Vec<S, kStates>& xf) const;
+//   // If kPath > 0:
+//   template <class S> Vec<S, kPath> PathConstraints(const S& t,
+//       const Vec<S, kStates>& x, const Vec<S, kControls>& u) const;
+//   // Optional:
+//   bool AnalyticSolution(double t, double* x, double* u) const;
+//
+// with Vec<S, n> = Eigen::Matrix<S, n, 1>. Write the math with unqualified
+// sin, cos, exp, sqrt, tanh, atan2 (found by ADL for the AD types; add
+// `using std::sin;` etc.). Avoid pow() and abs() on the scalar: Eigen's
+// nested AutoDiffScalar lacks them; write x * x, or use smooth forms.
+//
+// Every non-finite result is an evaluation error, with a message that names
+// the function, the problem and the time.
+#ifndef TRAJBENCH_PROBLEM_MODEL_H_
+#define TRAJBENCH_PROBLEM_MODEL_H_
+
+#include <Eigen/Core>
+#include <cmath>
+#include <string>
+#include <unsupported/Eigen/AutoDiff>
+
+#include "trajbench/options.h"
+#include "trajbench/plugin_meta.h"
+#include "trajbench/problem.h"
+
+namespace trajbench {
+
+template <class S, int n>
+using Vec = Eigen::Matrix<S, n, 1>;
+
+namespace internal {
+// The calling thread's last evaluation error of problems in this library.
+std::string& ThreadProblemError();
+
+template <class M>
+constexpr int PathCount() {
+  if constexpr (requires { M::kPath; }) {
+    return M::kPath;
+  } else {
+    return 0;
+  }
+}
+}  // namespace internal
+
+template <class Model>
+class OcpProblem final : public Problem {
+ public:
+  static constexpr int kNx = Model::kStates;
+  static constexpr int kNu = Model::kControls;
+  static constexpr int kNc = internal::PathCount<Model>();
+  static constexpr int kNz = kNx + kNu + 1;
+  static_assert(kNx > 0 && kNu >= 0 && kNc >= 0);
+
+  static PluginMeta Meta() {
+    PluginMeta meta = Model::Meta();
+    meta.kind = PluginKind::kProblem;
+    return meta;
+  }
+
+  explicit OcpProblem(const Options& parameters)
+      : model_(parameters), info_(model_.Info()) {
+    info_.name = Meta().name;
+    if (info_.nx() != kNx || info_.nu() != kNu || info_.num_path != kNc) {
+      throw std::logic_error("problem '" + info_.name +
+                             "': Info() dimensions disagree with kStates, "
+                             "kControls, kPath");
+    }
+    if constexpr (requires(const Model& m, double* p) {
+                    { m.AnalyticSolution(0.0, p, p) } -> std::same_as<bool>;
+                  }) {
+      info_.has_analytic_solution = true;
+    }
+    std::string problem = info_.Validate();
+    if (!problem.empty()) {
+      throw std::logic_error("problem '" + info_.name + "': " + problem);
+    }
+  }
+
+  const Model& model() const { return model_; }
+  const ProblemInfo& info() const noexcept override { return info_; }
+
+  EvalStatus Dynamics(double t, const double* x, const double* u,
+                      double* xdot, double* jac) const noexcept override {
+    return Guard("dynamics", t, [&] {
+      if (jac == nullptr) {
+        Vec<double, kNx> f = model_.Dynamics(t, MapX(x), MapU(u));
+        Store<kNx>(xdot, f);
+        return;
+      }
+      Vec<AD1, kNz> z = Seed1(t, x, u);
+      Vec<AD1, kNx> f = model_.Dynamics(z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+                                        Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+      for (int r = 0; r < kNx; ++r) {
+        xdot[r] = f(r).value();
+        Store<kNz>(jac + r * kNz, f(r).derivatives());
+      }
+    }, xdot, kNx, jac, kNx * kNz);
+  }
+
+  EvalStatus RunningCost(double t, const double* x, const double* u,
+                         double* cost, double* grad) const noexcept override {
+    return Guard("running cost", t, [&] {
+      if (grad == nullptr) {
+        *cost = model_.RunningCost(t, MapX(x), MapU(u));
+        return;
+      }
+      Vec<AD1, kNz> z = Seed1(t, x, u);
+      AD1 l = model_.RunningCost(z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+                                 Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+      *cost = l.value();
+      Store<kNz>(grad, l.derivatives());
+    }, cost, 1, grad, kNz);
+  }
+
+  EvalStatus PathConstraints(double t, const double* x, const double* u,
+                             double* c, double* jac) const noexcept override {
+    if constexpr (kNc == 0) {
+      return EvalStatus::kOk;
+    } else {
+      return Guard("path constraints", t, [&] {
+        if (jac == nullptr) {
+          Vec<double, kNc> v = model_.PathConstraints(t, MapX(x), MapU(u));
+          Store<kNc>(c, v);
+          return;
+        }
+        Vec<AD1, kNz> z = Seed1(t, x, u);
+        Vec<AD1, kNc> v = model_.PathConstraints(
+            z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+            Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+        for (int r = 0; r < kNc; ++r) {
+          c[r] = v(r).value();
+          Store<kNz>(jac + r * kNz, v(r).derivatives());
+        }
+      }, c, kNc, jac, kNc * kNz);
+    }
+  }
+
+  EvalStatus TerminalCost(double tf, const double* xf, double* cost,
+                          double* grad) const noexcept override {
+    return Guard("terminal cost", tf, [&] {
+      if (grad == nullptr) {
+        *cost = model_.TerminalCost(tf, MapX(xf));
+        return;
+      }
+      using T1 = Eigen::AutoDiffScalar<Vec<double, kNx + 1>>;
+      Vec<T1, kNx> xs;
+      for (int i = 0; i < kNx; ++i) {
+        xs(i) = T1(xf[i], kNx + 1, i);
+      }
+      T1 phi = model_.TerminalCost(T1(tf, kNx + 1, kNx), xs);
+      *cost = phi.value();
+      Store<kNx + 1>(grad, phi.derivatives());
+    }, cost, 1, grad, kNx + 1);
+  }
+
+  EvalStatus PointHessian(double t, const double* x, const double* u,
+                          const double* mu, double w, const double* nu,
+                          double* hess) const noexcept override {
+    return Guard("point Hessian", t, [&] {
+      Vec<AD2, kNz> z = Seed2<kNz>([&](int j) {
+        return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
+      });
+      Vec<AD2, kNx> xs = z.template head<kNx>();
+      Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
+      const AD2& ts = z(kNz - 1);
+      AD2 s = AD2(0.0);
+      Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
+      for (int r = 0; r < kNx; ++r) {
+        if (mu[r] != 0.0) s += mu[r] * f(r);
+      }
+      if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
+      if constexpr (kNc > 0) {
+        Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
+        for (int r = 0; r < kNc; ++r) {
+          if (nu[r] != 0.0) s += nu[r] * c(r);
+        }
+      }
+      Unpack<kNz>(s, hess);
+    }, hess, kNz * kNz, nullptr, 0);
+  }
+
+  EvalStatus TerminalHessian(double tf, const double* xf, double w,
+                             double* hess) const noexcept override {
+    constexpr int kNt = kNx + 1;
+    return Guard("terminal Hessian", tf, [&] {
+      using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
+      using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
+      Vec<Outer, kNt> z = Seed2<kNt>([&](int j) { return j < kNx ? xf[j] : tf; });
+      Outer phi = w * model_.TerminalCost(z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
+      Unpack<kNt>(phi, hess);
+    }, hess, kNt * kNt, nullptr, 0);
+  }
+
+  bool AnalyticSolution(double t, double* x, double* u) const noexcept override {
+    if constexpr (requires(const Model& m, double* p) {
+                    { m.AnalyticSolution(0.0, p, p) } -> std::same_as<bool>;
+                  }) {
+      try {
+        return model_.AnalyticSolution(t, x, u);
+      } catch (...) {
+        return false;
+      }
+    } else {
+      (void)t, (void)x, (void)u;
+      return false;
+    }
+  }
+
+  const char* last_error() const noexcept override {
+    return internal::ThreadProblemError().c_str();
+  }
+
+ private:
+  using AD1 = Eigen::AutoDiffScalar<Vec<double, kNz>>;
+  using AD2 = Eigen::AutoDiffScalar<Vec<AD1, kNz>>;
+
+  static Vec<double, kNx> MapX(const double* x) {
+    return Eigen::Map<const Vec<double, kNx>>(x);
+  }
+  static Vec<double, kNu> MapU(const double* u) {
+    return Eigen::Map<const Vec<double, kNu>>(u);
+  }
+
+  template <int n, class V>
+  static void Store(double* out, const V& v) {
+    for (int i = 0; i < n; ++i) out[i] = v(i);
+  }
+
+  static Vec<AD1, kNz> Seed1(double t, const double* x, const double* u) {
+    Vec<AD1, kNz> z;
+    for (int j = 0; j < kNz; ++j) {
+      double v = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
+      z(j) = AD1(v, kNz, j);
+    }
+    return z;
+  }
+
+  // Second-order seed: value (v_j, e_j), first derivatives (e_j, 0).
+  template <int n, class Value>
+  static auto Seed2(Value value) {
+    using Inner = Eigen::AutoDiffScalar<Vec<double, n>>;
+    using Outer = Eigen::AutoDiffScalar<Vec<Inner, n>>;
+    Vec<Outer, n> z;
+    for (int j = 0; j < n; ++j) {
+      z(j).value() = Inner(value(j), n, j);
+      z(j).derivatives().resize(n);
+      for (int k = 0; k < n; ++k) {
+        z(j).derivatives()(k) = Inner(j == k ? 1.0 : 0.0, Vec<double, n>::Zero());
+      }
+    }
+    return z;
+  }
+
+  template <int n, class Outer>
+  static void Unpack(const Outer& s, double* hess) {
+    for (int k = 0; k < n; ++k) {
+      const auto& dk = s.derivatives()(k).derivatives();
+      for (int j = 0; j < n; ++j) {
+        // A term that does not depend on z leaves an empty derivative.
+        hess[k * n + j] = dk.size() == n ? dk(j) : 0.0;
+      }
+    }
+  }
+
+  // Runs `body`, then checks the outputs for NaN/Inf.
+  template <class Body>
+  EvalStatus Guard(const char* what, double t, Body&& body, const double* out1,
+                   int n1, const double* out2, int n2) const noexcept {
+    try {
+      body();
+    } catch (const std::exception& e) {
+      internal::ThreadProblemError() = std::string(what) + " of '" +
+                                       info_.name + "' threw: " + e.what();
+      return EvalStatus::kFatal;
+    } catch (...) {
+      internal::ThreadProblemError() =
+          std::string(what) + " of '" + info_.name + "' threw";
+      return EvalStatus::kFatal;
+    }
+    for (int i = 0; out1 != nullptr && i < n1; ++i) {
+      if (!std::isfinite(out1[i])) return NonFinite(what, t);
+    }
+    for (int i = 0; out2 != nullptr && i < n2; ++i) {
+      if (!std::isfinite(out2[i])) return NonFinite(what, t);
+    }
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus NonFinite(const char* what, double t) const {
+    internal::ThreadProblemError() = std::string(what) + " of '" + info_.name +
+                                     "' is not finite at t = " +
+                                     std::to_string(t);
+    return EvalStatus::kEvalError;
+  }
+
+  Model model_;
+  ProblemInfo info_;
+};
+
+}  // namespace trajbench
+
+#endif  // TRAJBENCH_PROBLEM_MODEL_H_

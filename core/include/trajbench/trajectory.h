@@ -1,0 +1,86 @@
+// A continuous trajectory: knots plus the interpolant that the method's
+// discretization implies, so that x(t), u(t) and x'(t) can be evaluated
+// anywhere on [t_0, t_f] and mean the same thing for every method.
+//
+// Plain data: a Trajectory is built by transcriptions and initializers and
+// read by the host; it may cross the plugin boundary by const reference or by
+// value (its members are standard containers, guarded by the build tag).
+// Evaluation is const and thread-safe.
+#ifndef TRAJBENCH_TRAJECTORY_H_
+#define TRAJBENCH_TRAJECTORY_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace trajbench {
+
+// How the state is interpolated between knots t_k and t_{k+1}, h = t_{k+1}-t_k.
+enum class StateInterpolation {
+  // Linear between x_k and x_{k+1}; x' is the constant slope.
+  kLinear,
+  // Cubic Hermite through (x_k, x'_k) and (x_{k+1}, x'_{k+1}) (the lecture's
+  // direct collocation polynomial; Hermite-Simpson's interpolant). Needs
+  // `xdot`.
+  kCubicHermite,
+  // Quadratic with x'(t) linear from x'_k to x'_{k+1} (the trapezoidal
+  // rule's interpolant, Kelly 2017 eq. 4.10): x = x_k + x'_k s + s^2/(2h)
+  // (x'_{k+1} - x'_k), s = t - t_k. Needs `xdot`.
+  kQuadratic,
+};
+
+enum class ControlInterpolation {
+  kZeroOrderHold,  // u = u_k on [t_k, t_{k+1}).
+  kLinear,         // Linear between u_k and u_{k+1}.
+  // Quadratic through u_k, u_mid_k (at t_k + h/2) and u_{k+1}, as in
+  // Hermite-Simpson (Kelly 2017 eq. 4.16). Needs `u_mid`.
+  kQuadraticMidpoint,
+};
+
+std::string_view StateInterpolationName(StateInterpolation s);
+std::string_view ControlInterpolationName(ControlInterpolation c);
+
+struct Trajectory {
+  int nx = 0;  // State dimension.
+  int nu = 0;  // Control dimension.
+  // Knot times in seconds, strictly increasing, size K >= 2.
+  std::vector<double> t;
+  // States at the knots, row-major by knot: x[k * nx + i], size K * nx.
+  std::vector<double> x;
+  // Controls at the knots: u[k * nu + j], size K * nu.
+  std::vector<double> u;
+  // State derivatives x'_k at the knots, as the method defines them (for
+  // collocation, f(t_k, x_k, u_k)); size K * nx when the interpolant needs
+  // them, else empty.
+  std::vector<double> xdot;
+  // Controls at interval midpoints: u_mid[k * nu + j], size (K - 1) * nu for
+  // kQuadraticMidpoint, else empty.
+  std::vector<double> u_mid;
+  // Times (seconds) at which the method imposes the dynamics: its defect
+  // constraint points. The harness measures defect_max there. May be empty
+  // (an initial guess imposes nothing).
+  std::vector<double> constraint_times;
+  StateInterpolation state_interpolation = StateInterpolation::kLinear;
+  ControlInterpolation control_interpolation = ControlInterpolation::kLinear;
+
+  int num_knots() const { return static_cast<int>(t.size()); }
+  double initial_time() const { return t.front(); }
+  double final_time() const { return t.back(); }
+
+  // Empty if the sizes and times are consistent, else what is wrong.
+  std::string Validate() const;
+
+  // The interval k with t_k <= time < t_{k+1}; times outside [t_0, t_f] map
+  // to the first or last interval (the interpolant is extrapolated).
+  int Interval(double time) const;
+
+  // Evaluate the interpolant at `time`. Outputs have nx (state, rate) and nu
+  // (control) entries. Precondition: Validate() is empty.
+  void State(double time, double* x_out) const;
+  void StateRate(double time, double* xdot_out) const;
+  void Control(double time, double* u_out) const;
+};
+
+}  // namespace trajbench
+
+#endif  // TRAJBENCH_TRAJECTORY_H_

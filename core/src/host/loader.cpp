@@ -1,0 +1,240 @@
+#include "host/loader.h"
+
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+namespace trajbench::host {
+
+class Library {
+ public:
+  explicit Library(void* handle) : handle_(handle) {}
+  ~Library() {
+    if (handle_ != nullptr) dlclose(handle_);
+  }
+  Library(const Library&) = delete;
+  Library& operator=(const Library&) = delete;
+  void* handle() const { return handle_; }
+
+ private:
+  void* handle_;
+};
+
+namespace {
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string item;
+  std::istringstream in(s);
+  while (std::getline(in, item, sep)) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+OptionSpec FromC(const TrajbenchOptionSpecC& c) {
+  OptionSpec s;
+  s.name = c.name ? c.name : "";
+  s.type = OptionTypeFromName(c.type ? c.type : "string");
+  s.default_value = c.default_value ? c.default_value : "";
+  s.description = c.description ? c.description : "";
+  if (c.choices != nullptr) s.choices = Split(c.choices, '|');
+  return s;
+}
+
+std::string Str(const char* s) { return s ? s : ""; }
+
+}  // namespace
+
+std::string ExecutableDirectory() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return ".";
+  return p.parent_path().string();
+}
+
+std::vector<std::string> Registry::SearchPath(
+    const std::vector<std::string>& plugin_dirs) {
+  std::vector<std::string> dirs = plugin_dirs;
+  if (const char* env = std::getenv("TRAJBENCH_PLUGIN_PATH")) {
+    for (const std::string& d : Split(env, ':')) dirs.push_back(d);
+  }
+  dirs.push_back(
+      (std::filesystem::path(ExecutableDirectory()).parent_path() / "lib" /
+       "trajbench" / "plugins")
+          .string());
+  return dirs;
+}
+
+void Registry::LoadAll(const std::vector<std::string>& plugin_dirs) {
+  namespace fs = std::filesystem;
+  for (const std::string& dir : SearchPath(plugin_dirs)) {
+    searched_.push_back(dir);
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) {
+      // Only a directory the user named is worth a failure line.
+      if (std::find(plugin_dirs.begin(), plugin_dirs.end(), dir) !=
+          plugin_dirs.end()) {
+        failures_.push_back({dir, "not a directory"});
+      }
+      continue;
+    }
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      if (e.path().extension() == ".so") files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    for (const std::string& f : files) {
+      LoadLibrary(fs::weakly_canonical(f, ec).string());
+    }
+  }
+}
+
+void Registry::LoadLibrary(const std::string& path) {
+  dlerror();
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (handle == nullptr) {
+    const char* e = dlerror();
+    failures_.push_back({path, std::string("dlopen failed: ") + Str(e)});
+    return;
+  }
+  auto library = std::make_shared<Library>(handle);
+  dlerror();
+  void* symbol = dlsym(handle, TRAJBENCH_ENTRY_POINT_NAME);
+  if (symbol == nullptr) {
+    failures_.push_back({path, "not a trajbench plugin: no entry point '" TRAJBENCH_ENTRY_POINT_NAME "'"});
+    return;
+  }
+  auto entry_point = reinterpret_cast<TrajbenchEntryPoint>(symbol);
+  const TrajbenchLibraryDescriptor* d = entry_point();
+  if (d == nullptr) {
+    failures_.push_back({path, "the entry point returned no descriptor"});
+    return;
+  }
+  // Version and build tag first: nothing else of an incompatible library is
+  // read or called.
+  if (d->abi_version != TRAJBENCH_ABI_VERSION) {
+    failures_.push_back(
+        {path, "ABI version mismatch: plugin has " +
+                   std::to_string(d->abi_version) + ", host expects " +
+                   std::to_string(TRAJBENCH_ABI_VERSION) +
+                   " (rebuild the plugin against this SDK)"});
+    return;
+  }
+  const std::string tag = Str(d->build_tag);
+  if (tag != TRAJBENCH_BUILD_TAG) {
+    failures_.push_back({path, "build tag mismatch: plugin built as '" + tag +
+                                   "', host is '" TRAJBENCH_BUILD_TAG "'"});
+    return;
+  }
+  if (d->error != nullptr) {
+    failures_.push_back({path, Str(d->error)});
+    return;
+  }
+  if (d->num_entries == 0) {
+    failures_.push_back({path, "the library declares no plugins"});
+    return;
+  }
+  for (uint32_t i = 0; i < d->num_entries; ++i) {
+    const TrajbenchPluginEntryC& e = d->entries[i];
+    PluginRecord r;
+    r.kind = static_cast<PluginKind>(e.kind);
+    r.name = Str(e.name);
+    r.version = Str(e.version);
+    r.backend_version = Str(e.backend_version);
+    r.description = Str(e.description);
+    r.capabilities = e.capabilities;
+    r.max_variables = e.max_variables;
+    try {
+      for (uint32_t k = 0; k < e.num_options; ++k) r.options.push_back(FromC(e.options[k]));
+    } catch (const std::exception& ex) {
+      failures_.push_back({path, "plugin '" + r.name + "': " + ex.what()});
+      continue;
+    }
+    r.accepts_extra_options = e.validate_extra_option != nullptr;
+    r.path = path;
+    r.library = library;
+    r.entry = &e;
+    if (r.kind < PluginKind::kProblem || r.kind > PluginKind::kInitializer ||
+        e.create == nullptr || e.destroy == nullptr) {
+      failures_.push_back({path, "plugin '" + r.name + "' has an invalid entry"});
+      continue;
+    }
+    if (const PluginRecord* first = Find(r.kind, r.name)) {
+      failures_.push_back({path, std::string(PluginKindName(r.kind)) + " '" +
+                                     r.name + "' is shadowed by the one in " +
+                                     first->path});
+      continue;
+    }
+    plugins_.push_back(std::move(r));
+  }
+}
+
+const PluginRecord* Registry::Find(PluginKind kind,
+                                   const std::string& name) const {
+  for (const PluginRecord& r : plugins_) {
+    if (r.kind == kind && r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+const PluginRecord& Registry::Require(PluginKind kind,
+                                      const std::string& name) const {
+  if (const PluginRecord* r = Find(kind, name)) return *r;
+  std::string known;
+  for (const PluginRecord& r : plugins_) {
+    if (r.kind == kind) known += (known.empty() ? "" : ", ") + r.name;
+  }
+  throw UsageError("unknown " + std::string(PluginKindName(kind)) + " '" +
+                   name + "' (known: " + (known.empty() ? "none" : known) +
+                   ")");
+}
+
+Options Registry::ResolveOptions(const PluginRecord& plugin,
+                                 const OptionList& overrides) {
+  Options resolved;
+  try {
+    resolved = Options::Resolve(plugin.options, overrides,
+                                plugin.accepts_extra_options);
+  } catch (const OptionError& e) {
+    throw UsageError(std::string(PluginKindName(plugin.kind)) + " '" +
+                     plugin.name + "': " + e.what());
+  }
+  for (const auto& [key, value] : resolved.extras()) {
+    char error[1024] = {0};
+    if (plugin.entry->validate_extra_option(key.c_str(), value.c_str(), error,
+                                            sizeof error) != 0) {
+      throw UsageError(std::string(PluginKindName(plugin.kind)) + " '" +
+                       plugin.name + "': " + error);
+    }
+  }
+  return resolved;
+}
+
+void* Registry::CreateRaw(const PluginRecord& plugin,
+                          const OptionList& overrides) {
+  ResolveOptions(plugin, overrides);
+  std::vector<const char*> keys, values;
+  for (const auto& [k, v] : overrides) {
+    keys.push_back(k.c_str());
+    values.push_back(v.c_str());
+  }
+  void* object = nullptr;
+  char error[4096] = {0};
+  int32_t rc = plugin.entry->create(keys.data(), values.data(), keys.size(),
+                                    &object, error, sizeof error);
+  if (rc != 0 || object == nullptr) {
+    throw PluginError(std::string(PluginKindName(plugin.kind)) + " '" +
+                      plugin.name + "' (" + plugin.path +
+                      ") failed to create an instance: " +
+                      (error[0] ? error : "no reason given"));
+  }
+  return object;
+}
+
+}  // namespace trajbench::host

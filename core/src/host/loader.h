@@ -1,0 +1,124 @@
+// Finds, checks and loads plugin libraries, and creates plugin instances.
+//
+// Search order (design.md section 2): every --plugin-dir given, then each
+// entry of TRAJBENCH_PLUGIN_PATH (colon-separated), then
+// <directory of the executable>/../lib/trajbench/plugins. Every file named
+// *.so in those directories is tried. A library is loaded with
+// RTLD_NOW | RTLD_LOCAL; its ABI version and build tag are checked before
+// anything else of it is read or called. Every failure is kept with the path
+// and the reason; loading goes on with the next file.
+//
+// Libraries stay loaded while the registry or any instance made from them
+// lives. Not thread-safe; instances are as thread-safe as their plugin says.
+#ifndef TRAJBENCH_HOST_LOADER_H_
+#define TRAJBENCH_HOST_LOADER_H_
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "trajbench/plugin.h"
+
+namespace trajbench::host {
+
+// A request the user got wrong: unknown plugin, unknown option, malformed
+// value, bad grid. The command exits with code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A plugin that failed to do what it must (its factory failed).
+class PluginError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Library;  // A dlopen handle.
+
+struct PluginRecord {
+  PluginKind kind = PluginKind::kProblem;
+  std::string name;
+  std::string version;
+  std::string backend_version;
+  std::string description;
+  uint64_t capabilities = 0;
+  int64_t max_variables = 0;
+  std::vector<OptionSpec> options;
+  bool accepts_extra_options = false;
+  std::string path;  // The library file.
+  std::shared_ptr<Library> library;
+  const TrajbenchPluginEntryC* entry = nullptr;
+};
+
+struct LoadFailure {
+  std::string path;
+  std::string reason;
+};
+
+// An instance of a plugin: destroyed by its entry's destroy function, and
+// keeps its library loaded.
+template <class Interface>
+using Instance = std::unique_ptr<Interface, std::function<void(Interface*)>>;
+
+// Overrides for one plugin, in the order given.
+using OptionList = std::vector<std::pair<std::string, std::string>>;
+
+class Registry {
+ public:
+  // The directories to search, in order, for the given --plugin-dir values.
+  static std::vector<std::string> SearchPath(
+      const std::vector<std::string>& plugin_dirs);
+
+  // Loads every *.so in every directory of SearchPath(plugin_dirs).
+  void LoadAll(const std::vector<std::string>& plugin_dirs);
+  // Loads one library; failures are recorded, never thrown.
+  void LoadLibrary(const std::string& path);
+
+  const std::vector<PluginRecord>& plugins() const { return plugins_; }
+  const std::vector<LoadFailure>& failures() const { return failures_; }
+  const std::vector<std::string>& searched() const { return searched_; }
+
+  const PluginRecord* Find(PluginKind kind, const std::string& name) const;
+  // Throws UsageError naming the known plugins of that kind.
+  const PluginRecord& Require(PluginKind kind, const std::string& name) const;
+
+  // Checks overrides against the plugin's declared options (and its own
+  // validator for undeclared keys) and returns every option with its value,
+  // defaults included. Throws UsageError naming plugin, key and value.
+  static Options ResolveOptions(const PluginRecord& plugin,
+                                const OptionList& overrides);
+
+  // Creates an instance; throws UsageError for bad options and PluginError
+  // if the plugin's factory fails (with its message).
+  template <class Interface>
+  static Instance<Interface> Create(const PluginRecord& plugin,
+                                    const OptionList& overrides) {
+    void* object = CreateRaw(plugin, overrides);
+    std::shared_ptr<Library> keep = plugin.library;
+    auto destroy = plugin.entry->destroy;
+    return Instance<Interface>(static_cast<Interface*>(object),
+                               [keep, destroy](Interface* p) {
+                                 destroy(static_cast<void*>(p));
+                               });
+  }
+
+ private:
+  static void* CreateRaw(const PluginRecord& plugin,
+                         const OptionList& overrides);
+
+  std::vector<PluginRecord> plugins_;
+  std::vector<LoadFailure> failures_;
+  std::vector<std::string> searched_;
+};
+
+// The directory of the running executable.
+std::string ExecutableDirectory();
+
+}  // namespace trajbench::host
+
+#endif  // TRAJBENCH_HOST_LOADER_H_

@@ -1,0 +1,238 @@
+#include "host/metrics.h"
+
+#include <algorithm>
+#include <array>
+#include <boost/numeric/odeint.hpp>
+#include <stdexcept>
+#include <vector>
+
+#include "trajbench/nlp.h"
+
+namespace trajbench::host {
+namespace {
+
+// 7-point Gauss-Legendre nodes and weights on [-1, 1] (Abramowitz and
+// Stegun, table 25.4); exact for polynomials of degree 13.
+constexpr std::array<double, 7> kGaussNodes = {
+    -0.9491079123427585, -0.7415311855993945, -0.4058451513773972, 0.0,
+    0.4058451513773972,  0.7415311855993945,  0.9491079123427585};
+constexpr std::array<double, 7> kGaussWeights = {
+    0.1294849661688697, 0.2797053914892766, 0.3818300505051189,
+    0.4179591836734694, 0.3818300505051189, 0.2797053914892766,
+    0.1294849661688697};
+
+double Excess(double v, double lo, double hi) {
+  return std::max({0.0, lo - v, v - hi});
+}
+
+struct Evaluator {
+  const Problem& problem;
+  const Trajectory& traj;
+  int nx, nu, nc;
+  std::vector<double> x, xd, u, f, c;
+
+  Evaluator(const Problem& p, const Trajectory& t)
+      : problem(p), traj(t), nx(p.info().nx()), nu(p.info().nu()),
+        nc(p.info().num_path), x(nx), xd(nx), u(nu), f(nx), c(nc) {}
+
+  // Samples x, x', u and f at time; throws EvalError if f fails.
+  void At(double time) {
+    traj.State(time, x.data());
+    traj.StateRate(time, xd.data());
+    traj.Control(time, u.data());
+    if (problem.Dynamics(time, x.data(), u.data(), f.data(), nullptr) !=
+        EvalStatus::kOk) {
+      throw EvalError(problem.last_error());
+    }
+  }
+  double Defect() const {
+    double d = 0;
+    for (int i = 0; i < nx; ++i) d = std::max(d, std::abs(xd[i] - f[i]));
+    return d;
+  }
+};
+
+}  // namespace
+
+Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
+                       const MetricOptions& options) {
+  Metrics m;
+  const ProblemInfo& info = problem.info();
+  std::string invalid = traj.Validate();
+  if (invalid.empty() && (traj.nx != info.nx() || traj.nu != info.nu())) {
+    invalid = "trajectory dimensions do not match the problem";
+  }
+  if (!invalid.empty()) {
+    m.error = "invalid trajectory: " + invalid;
+    return m;
+  }
+  const int nx = info.nx(), nu = info.nu(), nc = info.num_path;
+  const int K = traj.num_knots();
+  Evaluator ev(problem, traj);
+
+  // The dense grid.
+  std::vector<double> dense;
+  const int P = std::max(1, options.dense_points_per_interval);
+  for (int k = 0; k + 1 < K; ++k) {
+    for (int j = 0; j < P; ++j) {
+      dense.push_back(traj.t[k] + (traj.t[k + 1] - traj.t[k]) * j / P);
+    }
+  }
+  dense.push_back(traj.t.back());
+  dense.insert(dense.end(), traj.constraint_times.begin(),
+               traj.constraint_times.end());
+  std::sort(dense.begin(), dense.end());
+
+  try {
+    // Defects.
+    double defect = 0;
+    for (double t : traj.constraint_times) {
+      ev.At(t);
+      defect = std::max(defect, ev.Defect());
+    }
+    m.defect_max = traj.constraint_times.empty() ? NAN : defect;
+
+    double dense_defect = 0, bounds = 0, path = 0, serr = 0, cerr = 0;
+    std::vector<double> xs(nx), us(nu);
+    bool analytic = info.has_analytic_solution;
+    for (double t : dense) {
+      ev.At(t);
+      dense_defect = std::max(dense_defect, ev.Defect());
+      for (int i = 0; i < nx; ++i) {
+        bounds = std::max(bounds, Excess(ev.x[i], info.x_lower[i], info.x_upper[i]));
+      }
+      for (int j = 0; j < nu; ++j) {
+        bounds = std::max(bounds, Excess(ev.u[j], info.u_lower[j], info.u_upper[j]));
+      }
+      if (nc > 0) {
+        if (problem.PathConstraints(t, ev.x.data(), ev.u.data(), ev.c.data(),
+                                    nullptr) != EvalStatus::kOk) {
+          throw EvalError(problem.last_error());
+        }
+        for (int r = 0; r < nc; ++r) path = std::max(path, ev.c[r]);
+      }
+      if (analytic && problem.AnalyticSolution(t, xs.data(), us.data())) {
+        for (int i = 0; i < nx; ++i) serr = std::max(serr, std::abs(ev.x[i] - xs[i]));
+        for (int j = 0; j < nu; ++j) cerr = std::max(cerr, std::abs(ev.u[j] - us[j]));
+      }
+    }
+    m.dense_defect_max = dense_defect;
+    m.bound_violation = bounds;
+    m.path_violation = path;
+    if (analytic) {
+      m.state_error = serr;
+      m.control_error = cerr;
+    }
+
+    // Boundary conditions, and a free final time's bounds.
+    double boundary = 0;
+    const double t0 = traj.initial_time(), tf = traj.final_time();
+    std::vector<double> x0(nx), xf(nx);
+    traj.State(t0, x0.data());
+    traj.State(tf, xf.data());
+    for (int i = 0; i < nx; ++i) {
+      boundary = std::max(boundary, Excess(x0[i], info.x0_lower[i], info.x0_upper[i]));
+      boundary = std::max(boundary, Excess(xf[i], info.xf_lower[i], info.xf_upper[i]));
+    }
+    if (info.free_final_time) {
+      boundary = std::max(boundary, Excess(tf, info.final_time_min, info.final_time_max));
+    }
+    m.boundary_violation = boundary;
+
+    // objective_true and collocation_error by composite Gauss-Legendre.
+    const int Q = std::max(1, options.quadrature_subintervals);
+    double integral = 0, colloc = 0;
+    for (int k = 0; k + 1 < K; ++k) {
+      const double h = (traj.t[k + 1] - traj.t[k]) / Q;
+      double interval_error = 0;
+      for (int q = 0; q < Q; ++q) {
+        const double mid = traj.t[k] + (q + 0.5) * h;
+        for (size_t g = 0; g < kGaussNodes.size(); ++g) {
+          const double t = mid + 0.5 * h * kGaussNodes[g];
+          const double w = 0.5 * h * kGaussWeights[g];
+          ev.At(t);
+          double l = 0;
+          if (problem.RunningCost(t, ev.x.data(), ev.u.data(), &l, nullptr) !=
+              EvalStatus::kOk) {
+            throw EvalError(problem.last_error());
+          }
+          integral += w * l;
+          double sum = 0;
+          for (int i = 0; i < nx; ++i) sum += std::abs(ev.xd[i] - ev.f[i]);
+          interval_error += w * sum;
+        }
+      }
+      colloc = std::max(colloc, interval_error);
+    }
+    double phi = 0;
+    if (problem.TerminalCost(tf, xf.data(), &phi, nullptr) != EvalStatus::kOk) {
+      throw EvalError(problem.last_error());
+    }
+    m.objective_true = integral + phi;
+    m.collocation_error = colloc;
+    if (info.has_reference) {
+      const double ref = info.reference.objective;
+      m.objective_gap = (m.objective_true - ref) / std::max(1.0, std::abs(ref));
+    }
+  } catch (const EvalError& e) {
+    m.error = std::string("evaluating the trajectory: ") + e.what();
+    return m;
+  }
+
+  // Re-simulation: x' = f(t, x, u(t)) from x(t_0) with Dormand-Prince 5(4),
+  // restarted at every knot because u(t) may have kinks there.
+  try {
+    namespace odeint = boost::numeric::odeint;
+    using State = std::vector<double>;
+    std::vector<double> u(nu);
+    long evaluations = 0;
+    auto rhs = [&](const State& x, State& dxdt, double t) {
+      if (++evaluations > options.resim_max_evaluations) {
+        throw EvalError("re-simulation exceeded " +
+                        std::to_string(options.resim_max_evaluations) +
+                        " evaluations (stiff or unstable)");
+      }
+      traj.Control(t, u.data());
+      dxdt.resize(nx);
+      if (problem.Dynamics(t, x.data(), u.data(), dxdt.data(), nullptr) !=
+          EvalStatus::kOk) {
+        throw EvalError(problem.last_error());
+      }
+    };
+    auto stepper = odeint::make_controlled(
+        options.resim_tolerance, options.resim_tolerance,
+        odeint::runge_kutta_dopri5<State>());
+    State x(nx), knot(nx);
+    traj.State(traj.t[0], x.data());
+    double worst = 0;
+    for (int k = 0; k + 1 < K; ++k) {
+      const double h = traj.t[k + 1] - traj.t[k];
+      odeint::integrate_adaptive(stepper, rhs, x, traj.t[k], traj.t[k + 1],
+                                 h / 10);
+      traj.State(traj.t[k + 1], knot.data());
+      for (int i = 0; i < nx; ++i) {
+        if (!std::isfinite(x[i])) throw EvalError("re-simulation diverged");
+        worst = std::max(worst, std::abs(x[i] - knot[i]));
+      }
+    }
+    m.resim_error = worst;
+    double final_error = 0;
+    for (int i = 0; i < nx; ++i) {
+      final_error = std::max(final_error, Excess(x[i], info.xf_lower[i], info.xf_upper[i]));
+    }
+    m.resim_final_error = final_error;
+  } catch (const std::exception& e) {
+    m.resim_error = INFINITY;
+    m.resim_final_error = INFINITY;
+    m.error = std::string("re-simulation: ") + e.what();
+  }
+
+  const double tol = options.feasibility_tolerance;
+  auto within = [tol](double v) { return std::isnan(v) || v <= tol; };
+  m.feasible = within(m.defect_max) && within(m.bound_violation) &&
+               within(m.path_violation) && within(m.boundary_violation) &&
+               !std::isnan(m.bound_violation);
+  return m;
+}
+
+}  // namespace trajbench::host

@@ -1,0 +1,341 @@
+#include "host/run.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "host/provenance.h"
+
+namespace trajbench::host {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// Forwards to the transcription's NLP, timing every evaluation and counting
+// them, so that the harness (not the solver) knows the time spent inside the
+// callbacks.
+class TimedNlp final : public Nlp {
+ public:
+  TimedNlp(Nlp& inner, double* seconds, EvalCounts* counts)
+      : inner_(inner), seconds_(seconds), counts_(counts) {}
+
+  NlpDims dims() const noexcept override { return inner_.dims(); }
+  void Bounds(double* a, double* b, double* c, double* d) const noexcept override {
+    inner_.Bounds(a, b, c, d);
+  }
+  void InitialPoint(double* z) const noexcept override { inner_.InitialPoint(z); }
+  void JacobianStructure(int* r, int* c) const noexcept override {
+    inner_.JacobianStructure(r, c);
+  }
+  bool has_hessian() const noexcept override { return inner_.has_hessian(); }
+  void HessianStructure(int* r, int* c) const noexcept override {
+    inner_.HessianStructure(r, c);
+  }
+  EvalStatus EvalF(const double* z, double* f) noexcept override {
+    return Time(&counts_->f, [&] { return inner_.EvalF(z, f); });
+  }
+  EvalStatus EvalGradF(const double* z, double* g) noexcept override {
+    return Time(&counts_->grad_f, [&] { return inner_.EvalGradF(z, g); });
+  }
+  EvalStatus EvalG(const double* z, double* g) noexcept override {
+    return Time(&counts_->g, [&] { return inner_.EvalG(z, g); });
+  }
+  EvalStatus EvalJacobian(const double* z, double* v) noexcept override {
+    return Time(&counts_->jac, [&] { return inner_.EvalJacobian(z, v); });
+  }
+  EvalStatus EvalHessian(const double* z, double s, const double* l,
+                         double* v) noexcept override {
+    return Time(&counts_->hess, [&] { return inner_.EvalHessian(z, s, l, v); });
+  }
+  const char* last_error() const noexcept override { return inner_.last_error(); }
+
+ private:
+  template <class F>
+  EvalStatus Time(long* count, F&& f) {
+    auto start = Clock::now();
+    EvalStatus s = f();
+    *seconds_ += Seconds(start, Clock::now());
+    ++*count;
+    return s;
+  }
+
+  Nlp& inner_;
+  double* seconds_;
+  EvalCounts* counts_;
+};
+
+nlohmann::json Num(double v) {
+  if (std::isnan(v)) return nullptr;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+std::string Describe(const PluginRecord& p) {
+  return fmt::format("{} '{}'", PluginKindName(p.kind), p.name);
+}
+
+}  // namespace
+
+RunResult RunOne(const Registry& registry, const RunSpec& spec) {
+  RunResult r;
+  r.spec = spec;
+  // Everything the request names must exist and be valid before anything
+  // runs: these are usage errors.
+  const PluginRecord& problem_rec = registry.Require(PluginKind::kProblem, spec.problem);
+  const PluginRecord& trans_rec =
+      registry.Require(PluginKind::kTranscription, spec.transcription);
+  const PluginRecord& solver_rec = registry.Require(PluginKind::kSolver, spec.solver);
+  const PluginRecord& init_rec =
+      registry.Require(PluginKind::kInitializer, spec.initializer);
+  struct Role {
+    const char* role;
+    const PluginRecord* rec;
+    OptionList overrides;
+  };
+  std::vector<Role> roles = {{"problem", &problem_rec, {}},
+                             {"transcription", &trans_rec, {}},
+                             {"solver", &solver_rec, {}},
+                             {"initializer", &init_rec, {}}};
+  for (const std::string& o : spec.options) {
+    const auto dot = o.find('.');
+    const auto eq = o.find('=');
+    if (dot == std::string::npos || eq == std::string::npos || dot > eq ||
+        dot == 0 || eq == dot + 1) {
+      throw UsageError("malformed option '" + o +
+                       "': expected plugin.key=value");
+    }
+    const std::string plugin = o.substr(0, dot);
+    const std::string key = o.substr(dot + 1, eq - dot - 1);
+    const std::string value = o.substr(eq + 1);
+    bool matched = false;
+    for (Role& role : roles) {
+      if (role.rec->name == plugin) {
+        role.overrides.emplace_back(key, value);
+        matched = true;
+      }
+    }
+    if (!matched) {
+      throw UsageError(fmt::format(
+          "option '{}' names no plugin of this run (problem {}, transcription "
+          "{}, solver {}, initializer {})",
+          o, problem_rec.name, trans_rec.name, solver_rec.name, init_rec.name));
+    }
+  }
+  r.plugins = nlohmann::json::array();
+  for (const Role& role : roles) {
+    Options resolved = Registry::ResolveOptions(*role.rec, role.overrides);
+    auto& dst = r.options[role.role];
+    for (const auto& [k, v] : resolved.values()) dst[k] = v;
+    for (const auto& [k, v] : resolved.extras()) dst[k] = v;
+    r.plugins.push_back({{"role", role.role},
+                         {"name", role.rec->name},
+                         {"version", role.rec->version},
+                         {"backend_version", role.rec->backend_version},
+                         {"path", role.rec->path}});
+  }
+
+  auto setup_start = Clock::now();
+  try {
+    auto problem = Registry::Create<Problem>(problem_rec, roles[0].overrides);
+    const ProblemInfo& info = problem->info();
+    r.intervals = spec.intervals > 0 ? spec.intervals : info.default_intervals;
+    Grid grid = Grid::Uniform(r.intervals);
+
+    // Capabilities: an unsupported cell is skipped with the reason.
+    auto skip = [&](const std::string& why) {
+      r.status = SolveStatus::kSkipped;
+      r.native_message = why;
+      return r;
+    };
+    if (info.free_final_time && !(trans_rec.capabilities & kSupportsFreeFinalTime)) {
+      return skip(Describe(trans_rec) + " does not support a free final time");
+    }
+    if (info.num_path > 0 && !(trans_rec.capabilities & kSupportsPathConstraints)) {
+      return skip(Describe(trans_rec) + " does not support path constraints");
+    }
+    if ((solver_rec.capabilities & kNeedsExactHessian) &&
+        !(trans_rec.capabilities & kProvidesHessian)) {
+      return skip(Describe(solver_rec) + " needs an exact Hessian, which " +
+                  Describe(trans_rec) + " does not provide");
+    }
+
+    auto transcription = Registry::Create<Transcription>(trans_rec, roles[1].overrides);
+    auto solver = Registry::Create<Solver>(solver_rec, roles[2].overrides);
+    auto initializer = Registry::Create<Initializer>(init_rec, roles[3].overrides);
+
+    auto init_start = Clock::now();
+    Trajectory guess;
+    std::string error;
+    if (!initializer->Initialize(*problem, grid, &guess, &error)) {
+      r.status = SolveStatus::kError;
+      r.error = Describe(init_rec) + " failed: " + error;
+      return r;
+    }
+    auto init_end = Clock::now();
+    r.timing.init = Seconds(init_start, init_end);
+
+    std::unique_ptr<TranscribedNlp> nlp(
+        transcription->Transcribe(*problem, grid, guess, &error));
+    if (nlp == nullptr) {
+      r.status = SolveStatus::kError;
+      r.error = Describe(trans_rec) + " failed to transcribe: " + error;
+      return r;
+    }
+    r.nlp_dims = nlp->dims();
+    if (solver_rec.max_variables > 0 && r.nlp_dims.n > solver_rec.max_variables) {
+      return skip(fmt::format("{} accepts at most {} variables; this NLP has {}",
+                              Describe(solver_rec), solver_rec.max_variables,
+                              r.nlp_dims.n));
+    }
+    r.timing.setup = Seconds(setup_start, Clock::now()) - r.timing.init;
+
+    TimedNlp timed(*nlp, &r.timing.callback, &r.evaluations);
+    SolveResult solved;
+    auto solve_start = Clock::now();
+    solver->Solve(timed, spec.settings, &solved);
+    r.timing.solve = Seconds(solve_start, Clock::now());
+    r.timing.solver = r.timing.solve - r.timing.callback;
+    r.status = solved.status;
+    r.native_code = solved.native_code;
+    r.native_message = solved.native_message;
+    r.iterations = solved.iterations;
+    r.history = std::move(solved.history);
+    r.solver_settings = std::move(solved.settings);
+
+    // The harness's own figures, from the returned point only.
+    if (static_cast<int>(solved.z.size()) != r.nlp_dims.n) {
+      r.error = "the solver returned no point";
+      return r;
+    }
+    double f = NAN;
+    if (nlp->EvalF(solved.z.data(), &f) == EvalStatus::kOk) r.objective = f;
+    if (nlp->ToTrajectory(solved.z.data(), &r.trajectory) != EvalStatus::kOk) {
+      r.error = std::string("the transcription could not build the trajectory: ") +
+                nlp->last_error();
+      return r;
+    }
+    r.metrics = ComputeMetrics(*problem, r.trajectory, spec.metric_options);
+    if ((r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable) &&
+        !r.metrics.feasible) {
+      r.status_flag = "the solver reports " +
+                      std::string(SolveStatusName(r.status)) +
+                      " but the harness measures the trajectory infeasible";
+    }
+  } catch (const PluginError& e) {
+    r.status = SolveStatus::kError;
+    r.error = e.what();
+  }
+  return r;
+}
+
+nlohmann::json ToJson(const RunResult& r) {
+  const Metrics& m = r.metrics;
+  nlohmann::json j;
+  j["problem"] = r.spec.problem;
+  j["transcription"] = r.spec.transcription;
+  j["solver"] = r.spec.solver;
+  j["initializer"] = r.spec.initializer;
+  j["intervals"] = r.intervals;
+  j["status"] = SolveStatusName(r.status);
+  j["native_status"] = r.native_code;
+  j["native_message"] = r.native_message;
+  j["status_flag"] = r.status_flag;
+  j["feasible"] = m.feasible;
+  j["error"] = r.error;
+  j["metric_error"] = m.error;
+  j["objective"] = Num(r.objective);
+  j["objective_true"] = Num(m.objective_true);
+  j["objective_gap"] = Num(m.objective_gap);
+  j["defect_max"] = Num(m.defect_max);
+  j["dense_defect_max"] = Num(m.dense_defect_max);
+  j["collocation_error"] = Num(m.collocation_error);
+  j["resim_error"] = Num(m.resim_error);
+  j["resim_final_error"] = Num(m.resim_final_error);
+  j["bound_violation"] = Num(m.bound_violation);
+  j["path_violation"] = Num(m.path_violation);
+  j["boundary_violation"] = Num(m.boundary_violation);
+  j["state_error"] = Num(m.state_error);
+  j["control_error"] = Num(m.control_error);
+  j["iterations"] = r.iterations;
+  j["setup_time"] = r.timing.setup;
+  j["init_time"] = r.timing.init;
+  j["solve_time"] = r.timing.solve;
+  j["callback_time"] = r.timing.callback;
+  j["solver_time"] = r.timing.solver;
+  j["evaluations"] = {{"f", r.evaluations.f},       {"grad_f", r.evaluations.grad_f},
+                      {"g", r.evaluations.g},       {"jacobian", r.evaluations.jac},
+                      {"hessian", r.evaluations.hess}};
+  j["nlp"] = {{"variables", r.nlp_dims.n},
+              {"constraints", r.nlp_dims.m},
+              {"jacobian_nonzeros", r.nlp_dims.nnz_jac},
+              {"hessian_nonzeros", r.nlp_dims.nnz_hess}};
+  j["settings"] = {{"optimality_tolerance", r.spec.settings.optimality_tolerance},
+                   {"feasibility_tolerance", r.spec.settings.feasibility_tolerance},
+                   {"max_iterations", r.spec.settings.max_iterations},
+                   {"max_wall_time", r.spec.settings.max_wall_time},
+                   {"metric_feasibility_tolerance",
+                    r.spec.metric_options.feasibility_tolerance}};
+  j["options"] = r.options;
+  nlohmann::json solver_settings = nlohmann::json::object();
+  for (const auto& [k, v] : r.solver_settings) solver_settings[k] = v;
+  j["solver_settings"] = solver_settings;
+  nlohmann::json history = nlohmann::json::array();
+  for (const IterationRecord& h : r.history) {
+    history.push_back({h.iteration, Num(h.objective), Num(h.primal_infeasibility),
+                       Num(h.dual_infeasibility), Num(h.mu), Num(h.primal_step),
+                       Num(h.dual_step)});
+  }
+  j["history_columns"] = {"iteration", "objective", "primal_infeasibility",
+                          "dual_infeasibility", "mu", "primal_step", "dual_step"};
+  j["history"] = history;
+  j["plugins"] = r.plugins;
+  j["provenance"] = Provenance();
+  return j;
+}
+
+std::string ToText(const RunResult& r) {
+  const Metrics& m = r.metrics;
+  auto g = [](double v) {
+    return std::isnan(v) ? std::string("-") : fmt::format("{:.6g}", v);
+  };
+  std::ostringstream s;
+  s << fmt::format("{} / {} / {} / {}, N = {}\n", r.spec.problem,
+                   r.spec.transcription, r.spec.solver, r.spec.initializer,
+                   r.intervals);
+  s << fmt::format("  status             {} (native {}: {}){}\n",
+                   SolveStatusName(r.status), r.native_code, r.native_message,
+                   r.metrics.feasible ? ", feasible" : ", not feasible");
+  if (!r.status_flag.empty()) s << "  WARNING            " << r.status_flag << "\n";
+  if (!r.error.empty()) s << "  error              " << r.error << "\n";
+  if (!m.error.empty()) s << "  metric error       " << m.error << "\n";
+  s << fmt::format("  objective          {}\n", g(r.objective));
+  s << fmt::format("  objective_true     {}\n", g(m.objective_true));
+  s << fmt::format("  objective_gap      {}\n", g(m.objective_gap));
+  s << fmt::format("  defect_max         {}\n", g(m.defect_max));
+  s << fmt::format("  dense_defect_max   {}\n", g(m.dense_defect_max));
+  s << fmt::format("  collocation_error  {}\n", g(m.collocation_error));
+  s << fmt::format("  resim_error        {} (final conditions {})\n",
+                   g(m.resim_error), g(m.resim_final_error));
+  s << fmt::format("  violations         bounds {}, path {}, boundary {}\n",
+                   g(m.bound_violation), g(m.path_violation),
+                   g(m.boundary_violation));
+  s << fmt::format("  analytic errors    state {}, control {}\n", g(m.state_error),
+                   g(m.control_error));
+  s << fmt::format("  iterations         {}\n", r.iterations);
+  s << fmt::format(
+      "  time [s]           setup {:.4f}, init {:.4f}, solve {:.4f} "
+      "(callbacks {:.4f}, solver {:.4f})\n",
+      r.timing.setup, r.timing.init, r.timing.solve, r.timing.callback,
+      r.timing.solver);
+  s << fmt::format("  NLP                {} variables, {} constraints\n",
+                   r.nlp_dims.n, r.nlp_dims.m);
+  return s.str();
+}
+
+}  // namespace trajbench::host

@@ -1,0 +1,81 @@
+// One run: one cell of the matrix (problem, transcription, solver, grid,
+// initializer), executed in this process. Load, set up, initialize,
+// transcribe, solve, and measure, with the harness's own metrics.
+#ifndef TRAJBENCH_HOST_RUN_H_
+#define TRAJBENCH_HOST_RUN_H_
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "host/loader.h"
+#include "host/metrics.h"
+#include "trajbench/solver.h"
+#include "trajbench/trajectory.h"
+
+namespace trajbench::host {
+
+struct RunSpec {
+  std::string problem;
+  std::string transcription;
+  std::string solver;
+  std::string initializer = "linear";
+  int intervals = 0;  // 0: the problem's default.
+  // "plugin.key=value" overrides, as given on the command line.
+  std::vector<std::string> options;
+  SolveSettings settings;
+  MetricOptions metric_options;
+};
+
+struct Timing {
+  double setup = 0;     // Creating the plugins and transcribing, seconds.
+  double init = 0;      // The initializer.
+  double solve = 0;     // Wall time of the solver's Solve call.
+  double callback = 0;  // Inside NLP evaluations during the solve.
+  double solver = 0;    // solve - callback: the solver's own time.
+};
+
+struct EvalCounts {
+  long f = 0, grad_f = 0, g = 0, jac = 0, hess = 0;
+};
+
+struct RunResult {
+  RunSpec spec;
+  int intervals = 0;
+  SolveStatus status = SolveStatus::kError;
+  int native_code = 0;
+  std::string native_message;
+  // Set when the solver says solved or acceptable but the harness measures
+  // infeasibility: a warning, shown beside the status.
+  std::string status_flag;
+  double objective = NAN;  // f at the returned point, evaluated by the harness.
+  Metrics metrics;
+  int iterations = 0;
+  Timing timing;
+  EvalCounts evaluations;
+  NlpDims nlp_dims;
+  std::vector<IterationRecord> history;
+  // Resolved options per plugin role, defaults included.
+  std::map<std::string, std::map<std::string, std::string>> options;
+  std::vector<std::pair<std::string, std::string>> solver_settings;
+  nlohmann::json plugins;  // kind, name, version, backend, path of each.
+  Trajectory trajectory;   // The solution, with its interpolant.
+  std::string error;       // Why the run could not complete, if it could not.
+};
+
+// Runs one cell. Throws UsageError for bad requests (unknown plugin, option,
+// value, grid). Everything that happens after the request is valid is a
+// result: a failing solver, NaN from the dynamics, a plugin factory that
+// throws all come back as a status with a message.
+RunResult RunOne(const Registry& registry, const RunSpec& spec);
+
+// Every metric of design.md section 5 under its name, with the run's
+// parameters, options and provenance. NaN becomes null.
+nlohmann::json ToJson(const RunResult& result);
+// A readable block of the same.
+std::string ToText(const RunResult& result);
+
+}  // namespace trajbench::host
+
+#endif  // TRAJBENCH_HOST_RUN_H_

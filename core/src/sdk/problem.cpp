@@ -1,0 +1,163 @@
+#include "trajbench/problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "trajbench/problem_model.h"
+#include "trajbench/transcription.h"
+
+namespace trajbench {
+
+namespace internal {
+std::string& ThreadProblemError() {
+  thread_local std::string error;
+  return error;
+}
+}  // namespace internal
+
+std::string_view ReferenceKindName(ReferenceKind kind) {
+  switch (kind) {
+    case ReferenceKind::kAnalytic:
+      return "analytic";
+    case ReferenceKind::kVerifiedSource:
+      return "verified_source";
+    case ReferenceKind::kComputed:
+      return "computed";
+    case ReferenceKind::kUnverified:
+      return "unverified";
+  }
+  return "unknown";
+}
+
+std::string ProblemInfo::Validate() const {
+  const size_t n = state_names.size(), m = control_names.size();
+  if (n == 0) return "no states";
+  auto check = [](const std::vector<double>& v, size_t size,
+                  const char* what) -> std::string {
+    if (v.size() != size) {
+      return std::string(what) + " has " + std::to_string(v.size()) +
+             " entries, expected " + std::to_string(size);
+    }
+    return "";
+  };
+  for (auto [v, size, what] :
+       {std::tuple{&x_lower, n, "x_lower"}, {&x_upper, n, "x_upper"},
+        {&u_lower, m, "u_lower"}, {&u_upper, m, "u_upper"},
+        {&x0_lower, n, "x0_lower"}, {&x0_upper, n, "x0_upper"},
+        {&xf_lower, n, "xf_lower"}, {&xf_upper, n, "xf_upper"}}) {
+    std::string e = check(*v, size, what);
+    if (!e.empty()) return e;
+  }
+  if (!state_units.empty() && state_units.size() != n) return "state_units size";
+  if (!control_units.empty() && control_units.size() != m) return "control_units size";
+  if (free_final_time && !(final_time_min < final_time_max)) {
+    return "free final time needs final_time_min < final_time_max";
+  }
+  if (!(final_time > initial_time)) return "final_time must exceed initial_time";
+  if (!guess_times.empty()) {
+    const size_t k = guess_times.size();
+    if (k < 2 || guess_times.front() != 0.0 || guess_times.back() != 1.0) {
+      return "guess_times must run from 0 to 1";
+    }
+    if (guess_states.size() != k * n || guess_controls.size() != k * m) {
+      return "guess key frames have the wrong size";
+    }
+  }
+  if (default_intervals < 1) return "default_intervals must be positive";
+  return "";
+}
+
+void BoundaryGuess(const ProblemInfo& info, std::vector<double>* x0,
+                   std::vector<double>* xf) {
+  const int n = info.nx();
+  auto pick = [](double lo, double hi, bool* known) {
+    *known = true;
+    if (std::isfinite(lo) && std::isfinite(hi)) return 0.5 * (lo + hi);
+    if (std::isfinite(lo)) return lo;
+    if (std::isfinite(hi)) return hi;
+    *known = false;
+    return 0.0;
+  };
+  x0->assign(n, 0.0);
+  xf->assign(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    bool k0, kf;
+    double a = pick(info.x0_lower[i], info.x0_upper[i], &k0);
+    double b = pick(info.xf_lower[i], info.xf_upper[i], &kf);
+    if (!k0 && kf) a = b;
+    if (!kf && k0) b = a;
+    auto clamp = [&](double v) {
+      return std::clamp(v, info.x_lower[i], info.x_upper[i]);
+    };
+    (*x0)[i] = clamp(a);
+    (*xf)[i] = clamp(b);
+  }
+}
+
+Trajectory DefaultGuess(const ProblemInfo& info, const std::vector<double>& t) {
+  const int n = info.nx(), m = info.nu();
+  Trajectory g;
+  g.nx = n;
+  g.nu = m;
+  g.t = t;
+  g.state_interpolation = StateInterpolation::kLinear;
+  g.control_interpolation = ControlInterpolation::kLinear;
+  const double t0 = t.front(), span = t.back() - t.front();
+  std::vector<double> frames_t = info.guess_times, frames_x = info.guess_states,
+                      frames_u = info.guess_controls;
+  if (frames_t.empty()) {
+    std::vector<double> x0, xf;
+    BoundaryGuess(info, &x0, &xf);
+    frames_t = {0.0, 1.0};
+    frames_x = x0;
+    frames_x.insert(frames_x.end(), xf.begin(), xf.end());
+    frames_u.assign(2 * m, 0.0);
+  }
+  Trajectory frames;
+  frames.nx = n;
+  frames.nu = m;
+  frames.t = frames_t;
+  frames.x = frames_x;
+  frames.u = frames_u;
+  g.x.resize(t.size() * n);
+  g.u.resize(t.size() * m);
+  for (size_t k = 0; k < t.size(); ++k) {
+    double tau = (t[k] - t0) / span;
+    frames.State(tau, &g.x[k * n]);
+    frames.Control(tau, &g.u[k * m]);
+  }
+  return g;
+}
+
+Grid Grid::Uniform(int intervals) {
+  Grid g;
+  g.tau.resize(intervals + 1);
+  for (int k = 0; k <= intervals; ++k) {
+    g.tau[k] = static_cast<double>(k) / intervals;
+  }
+  g.tau.back() = 1.0;
+  return g;
+}
+
+std::string Grid::Validate() const {
+  if (tau.size() < 2) return "a grid needs at least one interval";
+  if (tau.front() != 0.0 || tau.back() != 1.0) {
+    return "normalized knot times must run from 0 to 1";
+  }
+  for (size_t k = 0; k + 1 < tau.size(); ++k) {
+    if (!(tau[k + 1] > tau[k])) {
+      return "knot times must be strictly increasing (at knot " +
+             std::to_string(k + 1) + ")";
+    }
+  }
+  return "";
+}
+
+std::vector<double> Grid::Times(double t0, double tf) const {
+  std::vector<double> t(tau.size());
+  for (size_t k = 0; k < tau.size(); ++k) t[k] = t0 + tau[k] * (tf - t0);
+  return t;
+}
+
+}  // namespace trajbench

@@ -1,0 +1,3 @@
+add_subdirectory(transcriptions/hermite_simpson)
+add_subdirectory(solvers/ipopt)
+add_subdirectory(initializers/linear)

@@ -1,0 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Deliberately broken plugins for the loader tests, kept out of the default
+# plugin directory.
+set(TRAJBENCH_BROKEN_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/broken_plugins)
+foreach(broken bad_abi bad_build_tag no_entry throwing_factory)
+  trajbench_add_plugin(broken_${broken}
+    SOURCES plugins/${broken}.cpp
+    OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
+endforeach()
+
+add_executable(trajbench_tests
+  derivative_test.cpp
+  hermite_simpson_test.cpp
+  loader_test.cpp
+  options_test.cpp
+  trajectory_test.cpp
+  metrics_test.cpp)
+target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
+                      GTest::gtest_main)
+target_compile_definitions(trajbench_tests PRIVATE
+  TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
+  TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}")
+add_dependencies(trajbench_tests trajbench_problems trajbench_hermite_simpson
+  trajbench_ipopt trajbench_linear broken_bad_abi broken_bad_build_tag
+  broken_no_entry broken_throwing_factory)
+gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli_errors
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:trajbench>)
+add_test(NAME install_out_of_tree_plugin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(install_out_of_tree_plugin PROPERTIES RUN_SERIAL TRUE)

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The trajbench command: exit codes and messages of bad requests, the
+# plugin listing with failures, and the JSON of one run.
+set -uo pipefail
+bin=$1
+broken=$(dirname "$(dirname "$bin")")/tests/broken_plugins
+failures=0
+
+expect() {  # expect CODE PATTERN -- ARGS...
+  local code=$1 pattern=$2
+  shift 3
+  local out rc
+  out=$("$bin" "$@" 2>&1)
+  rc=$?
+  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
+    echo "FAIL: trajbench $* -> exit $rc (want $code), output:"
+    echo "$out" | head -20
+    echo "(wanted to see: $pattern)"
+    failures=$((failures + 1))
+  else
+    echo "ok: trajbench $* -> $rc"
+  fi
+}
+
+solve=(solve --problem double-integrator --transcription hermite-simpson --solver ipopt)
+expect 2 "unknown solver 'snopt' (known: ipopt)" -- \
+  solve --problem cartpole --transcription hermite-simpson --solver snopt
+expect 2 "unknown transcription 'collocation' (known: hermite-simpson)" -- \
+  solve --problem cartpole --transcription collocation --solver ipopt
+expect 2 "unknown problem 'cartpol' (known: double-integrator, cartpole)" -- \
+  solve --problem cartpol --transcription hermite-simpson --solver ipopt
+expect 2 "unknown initializer 'rrt'" -- "${solve[@]}" --init rrt
+expect 2 "problem 'double-integrator': unknown option 'mass' (known: distance, duration)" -- \
+  "${solve[@]}" --option double-integrator.mass=2
+expect 2 "problem 'double-integrator': malformed value 'far' for option 'distance': expected a number" -- \
+  "${solve[@]}" --option double-integrator.distance=far
+expect 2 "solver 'ipopt': unknown Ipopt option 'tolerance'" -- \
+  "${solve[@]}" --option ipopt.tolerance=1
+expect 2 "solver 'ipopt': malformed value 'abc' for Ipopt option 'max_iter': expected an integer" -- \
+  "${solve[@]}" --option ipopt.max_iter=abc
+expect 2 "malformed option 'ipopt-tol': expected plugin.key=value" -- \
+  "${solve[@]}" --option ipopt-tol
+expect 2 "option 'nlopt.algorithm=LD_MMA' names no plugin of this run" -- \
+  "${solve[@]}" --option nlopt.algorithm=LD_MMA
+expect 2 "intervals" -- "${solve[@]}" --intervals -3
+expect 0 "ABI version mismatch: plugin has 999" -- plugins --plugin-dir "$broken"
+expect 0 "no entry point 'trajbench_plugin_descriptor'" -- plugins --plugin-dir "$broken"
+expect 0 "solver         throwing-solver" -- plugins --plugin-dir "$broken"
+expect 1 "deliberate failure in the constructor" -- \
+  solve --plugin-dir "$broken" --problem cartpole --transcription hermite-simpson --solver throwing-solver
+expect 0 "Solve_Succeeded" -- "${solve[@]}" --option double-integrator.distance=2 --option ipopt.mu_strategy=adaptive
+
+# One JSON object with the metric names of design.md section 5.
+json=$("$bin" "${solve[@]}" --json --option double-integrator.distance=2)
+if ! python3 - "$json" <<'PY'
+import json, sys
+r = json.loads(sys.argv[1])
+keys = ["objective", "objective_true", "objective_gap", "defect_max", "dense_defect_max",
+        "collocation_error", "resim_error", "bound_violation", "path_violation",
+        "boundary_violation", "state_error", "control_error", "status", "native_status",
+        "native_message", "feasible", "iterations", "setup_time", "init_time", "solve_time",
+        "callback_time", "solver_time", "evaluations", "history", "options",
+        "solver_settings", "provenance"]
+missing = [k for k in keys if k not in r]
+assert not missing, missing
+assert r["status"] == "solved", r["status"]
+assert abs(r["objective"] - 48.0) < 1e-8, r["objective"]   # 12 d^2 / T^3, d = 2
+assert r["options"]["problem"]["distance"] == "2"
+assert r["options"]["problem"]["duration"] == "1"          # default, recorded
+assert r["solver_settings"]["tol"] == "1e-08"
+assert r["solver_settings"]["hessian_approximation"] == "exact"
+print("ok: --json has every metric, objective", r["objective"])
+PY
+then
+  failures=$((failures + 1))
+fi
+
+[ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

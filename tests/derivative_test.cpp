@@ -1,0 +1,113 @@
+// Exact derivatives of every problem against central differences, at random
+// points; and the checker itself catches a wrong derivative.
+#include <random>
+
+#include "test_util.h"
+#include "trajbench/derivative_check.h"
+
+namespace trajbench {
+namespace {
+
+using testing::BuildRegistry;
+
+// Random points in a box around the origin, with random multipliers.
+struct RandomPoint {
+  double t;
+  std::vector<double> x, u, mu, nu;
+  double w;
+};
+
+RandomPoint Draw(const ProblemInfo& info, std::mt19937& rng) {
+  std::uniform_real_distribution<double> d(-2.0, 2.0);
+  RandomPoint p;
+  p.t = info.initial_time + (info.final_time - info.initial_time) *
+                                std::uniform_real_distribution<double>(0, 1)(rng);
+  for (int i = 0; i < info.nx(); ++i) p.x.push_back(d(rng));
+  for (int j = 0; j < info.nu(); ++j) p.u.push_back(3 * d(rng));
+  for (int i = 0; i < info.nx(); ++i) p.mu.push_back(d(rng));
+  for (int r = 0; r < info.num_path; ++r) p.nu.push_back(d(rng));
+  p.w = d(rng);
+  return p;
+}
+
+class ProblemDerivatives : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ProblemDerivatives, MatchCentralDifferencesAtRandomPoints) {
+  const auto& rec = BuildRegistry().Require(PluginKind::kProblem, GetParam());
+  auto problem = host::Registry::Create<Problem>(rec, {});
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 25; ++trial) {
+    RandomPoint p = Draw(problem->info(), rng);
+    DerivativeCheckReport r =
+        CheckProblemDerivatives(*problem, p.t, p.x, p.u, p.mu, p.w, p.nu);
+    EXPECT_TRUE(r.ok) << GetParam() << " trial " << trial << ": " << r.Summary();
+    EXPECT_GT(r.entries_checked, 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllProblems, ProblemDerivatives,
+                         ::testing::ValuesIn(testing::ProblemNames()),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n) {
+                             if (c == '-') c = '_';
+                           }
+                           return n;
+                         });
+
+// A problem whose dynamics Jacobian is wrong in one entry.
+class WrongJacobian final : public Problem {
+ public:
+  explicit WrongJacobian(const Problem& inner) : inner_(inner) {}
+  const ProblemInfo& info() const noexcept override { return inner_.info(); }
+  EvalStatus Dynamics(double t, const double* x, const double* u, double* f,
+                      double* jac) const noexcept override {
+    EvalStatus s = inner_.Dynamics(t, x, u, f, jac);
+    if (jac != nullptr) jac[0] += 1e-3;
+    return s;
+  }
+  EvalStatus RunningCost(double t, const double* x, const double* u, double* l,
+                         double* g) const noexcept override {
+    return inner_.RunningCost(t, x, u, l, g);
+  }
+  EvalStatus PathConstraints(double t, const double* x, const double* u, double* c,
+                             double* j) const noexcept override {
+    return inner_.PathConstraints(t, x, u, c, j);
+  }
+  EvalStatus TerminalCost(double t, const double* x, double* c,
+                          double* g) const noexcept override {
+    return inner_.TerminalCost(t, x, c, g);
+  }
+  EvalStatus PointHessian(double t, const double* x, const double* u, const double* mu,
+                          double w, const double* nu,
+                          double* h) const noexcept override {
+    return inner_.PointHessian(t, x, u, mu, w, nu, h);
+  }
+  EvalStatus TerminalHessian(double t, const double* x, double w,
+                             double* h) const noexcept override {
+    return inner_.TerminalHessian(t, x, w, h);
+  }
+  bool AnalyticSolution(double t, double* x, double* u) const noexcept override {
+    return inner_.AnalyticSolution(t, x, u);
+  }
+  const char* last_error() const noexcept override { return inner_.last_error(); }
+
+ private:
+  const Problem& inner_;
+};
+
+TEST(DerivativeChecker, DetectsAWrongJacobianEntry) {
+  const auto& rec = BuildRegistry().Require(PluginKind::kProblem, "cartpole");
+  auto problem = host::Registry::Create<Problem>(rec, {});
+  WrongJacobian wrong(*problem);
+  std::mt19937 rng(1);
+  RandomPoint p = Draw(problem->info(), rng);
+  DerivativeCheckReport r =
+      CheckProblemDerivatives(wrong, p.t, p.x, p.u, p.mu, p.w, p.nu);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NEAR(r.max_error, 1e-3, 1e-5) << r.Summary();
+  EXPECT_NE(r.worst.find("df/dz(0, 0)"), std::string::npos) << r.worst;
+}
+
+}  // namespace
+}  // namespace trajbench

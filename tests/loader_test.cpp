@@ -1,0 +1,172 @@
+// The plugin loader: broken libraries each give their own clear message and
+// never stop the others from loading; names, options and values are checked
+// before anything is created.
+#include <filesystem>
+#include <fstream>
+
+#include "test_util.h"
+
+namespace trajbench::host {
+namespace {
+
+const std::string kBroken = TRAJBENCH_BROKEN_PLUGIN_DIR;
+
+std::string FailureFor(const Registry& r, const std::string& file) {
+  for (const auto& f : r.failures()) {
+    if (f.path.find(file) != std::string::npos) return f.reason;
+  }
+  return "(no failure recorded for " + file + ")";
+}
+
+TEST(Loader, RejectsAnotherAbiVersionBeforeAnythingElse) {
+  Registry r;
+  r.LoadLibrary(kBroken + "/broken_bad_abi.so");
+  EXPECT_TRUE(r.plugins().empty());
+  EXPECT_EQ(FailureFor(r, "broken_bad_abi.so"),
+            "ABI version mismatch: plugin has 999, host expects 1 (rebuild the "
+            "plugin against this SDK)");
+}
+
+TEST(Loader, RejectsAnotherBuildTag) {
+  Registry r;
+  r.LoadLibrary(kBroken + "/broken_bad_build_tag.so");
+  EXPECT_TRUE(r.plugins().empty());
+  EXPECT_EQ(FailureFor(r, "broken_bad_build_tag.so"),
+            "build tag mismatch: plugin built as "
+            "'clang-99;libc++-1;eigen-9.9.9;debug;cxx202302', host is '" TRAJBENCH_BUILD_TAG
+            "'");
+}
+
+TEST(Loader, RejectsALibraryWithoutEntryPoint) {
+  Registry r;
+  r.LoadLibrary(kBroken + "/broken_no_entry.so");
+  EXPECT_EQ(FailureFor(r, "broken_no_entry.so"),
+            "not a trajbench plugin: no entry point 'trajbench_plugin_descriptor'");
+}
+
+TEST(Loader, ReportsAFileThatIsNotALibrary) {
+  auto dir = std::filesystem::temp_directory_path() / "trajbench_loader_test";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "garbage.so").string();
+  std::ofstream(path) << "not an ELF file\n";
+  Registry r;
+  r.LoadLibrary(path);
+  EXPECT_EQ(FailureFor(r, "garbage.so").rfind("dlopen failed: ", 0), 0u)
+      << FailureFor(r, "garbage.so");
+}
+
+TEST(Loader, AThrowingFactoryBecomesAPluginErrorWithItsMessage) {
+  Registry r;
+  r.LoadLibrary(kBroken + "/broken_throwing_factory.so");
+  ASSERT_TRUE(r.failures().empty());
+  const PluginRecord& rec = r.Require(PluginKind::kSolver, "throwing-solver");
+  try {
+    Registry::Create<Solver>(rec, {});
+    FAIL() << "expected PluginError";
+  } catch (const PluginError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("solver 'throwing-solver'"), std::string::npos) << what;
+    EXPECT_NE(what.find("broken_throwing_factory.so"), std::string::npos) << what;
+    EXPECT_NE(what.find("deliberate failure in the constructor"), std::string::npos)
+        << what;
+  }
+}
+
+TEST(Loader, ADirectoryOfBrokenPluginsStillLoadsTheGoodOnes) {
+  Registry r;
+  r.LoadAll({kBroken, TRAJBENCH_PLUGIN_DIR});
+  int broken = 0;  // bad_abi, bad_build_tag, no_entry.
+  for (const auto& f : r.failures()) broken += f.path.rfind(kBroken, 0) == 0;
+  EXPECT_EQ(broken, 3);
+  EXPECT_NE(r.Find(PluginKind::kSolver, "ipopt"), nullptr);
+  EXPECT_NE(r.Find(PluginKind::kSolver, "throwing-solver"), nullptr);
+  EXPECT_NE(r.Find(PluginKind::kProblem, "cartpole"), nullptr);
+  EXPECT_EQ(r.searched().front(), kBroken);
+}
+
+TEST(Loader, SecondLibraryWithTheSameNameIsShadowed) {
+  Registry r;
+  r.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_linear.so");
+  r.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_linear.so");
+  ASSERT_EQ(r.failures().size(), 1u);
+  EXPECT_NE(r.failures()[0].reason.find("initializer 'linear' is shadowed"),
+            std::string::npos);
+}
+
+TEST(Registry, UnknownNameListsTheKnownOnes) {
+  try {
+    testing::BuildRegistry().Require(PluginKind::kSolver, "nope");
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_STREQ(e.what(), "unknown solver 'nope' (known: ipopt)");
+  }
+}
+
+TEST(Registry, UnknownOptionKeyAndMalformedValue) {
+  const auto& reg = testing::BuildRegistry();
+  const auto& cartpole = reg.Require(PluginKind::kProblem, "cartpole");
+  EXPECT_THROW(
+      {
+        try {
+          Registry::ResolveOptions(cartpole, {{"m_pol", "1"}});
+        } catch (const UsageError& e) {
+          EXPECT_EQ(std::string(e.what()).rfind(
+                        "problem 'cartpole': unknown option 'm_pol' (known: ", 0),
+                    0u)
+              << e.what();
+          throw;
+        }
+      },
+      UsageError);
+  try {
+    Registry::ResolveOptions(cartpole, {{"m_pole", "heavy"}});
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_STREQ(e.what(),
+                 "problem 'cartpole': malformed value 'heavy' for option "
+                 "'m_pole': expected a number");
+  }
+  Options o = Registry::ResolveOptions(cartpole, {{"m_pole", "0.5"}});
+  EXPECT_EQ(o.GetDouble("m_pole"), 0.5);
+  EXPECT_EQ(o.GetDouble("m_cart"), 1.0);  // The default, recorded.
+}
+
+TEST(Registry, IpoptOptionsAreCheckedAgainstIpoptsOwnRegistry) {
+  const auto& ipopt = testing::BuildRegistry().Require(PluginKind::kSolver, "ipopt");
+  Options o = Registry::ResolveOptions(ipopt, {{"mu_strategy", "adaptive"}, {"tol", "1e-10"}});
+  EXPECT_EQ(o.extras().size(), 2u);
+  auto message = [&](const OptionList& l) {
+    try {
+      Registry::ResolveOptions(ipopt, l);
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(message({{"no_such_option", "1"}}),
+            "solver 'ipopt': unknown Ipopt option 'no_such_option'");
+  EXPECT_EQ(message({{"tol", "small"}}),
+            "solver 'ipopt': malformed value 'small' for Ipopt option 'tol': "
+            "expected a number");
+  EXPECT_EQ(message({{"mu_strategy", "sideways"}}),
+            "solver 'ipopt': invalid value 'sideways' for Ipopt option 'mu_strategy'");
+  EXPECT_EQ(message({{"hessian_approximation", "guess"}}),
+            "solver 'ipopt': malformed value 'guess' for option "
+            "'hessian_approximation': expected one of 'exact' 'limited-memory'");
+}
+
+TEST(Registry, AnInstanceKeepsItsLibraryLoaded) {
+  Instance<Problem> problem;
+  {
+    Registry r;
+    r.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_problems.so");
+    problem = Registry::Create<Problem>(r.Require(PluginKind::kProblem, "cartpole"), {});
+  }
+  // The registry is gone; the problem's code must still be there.
+  EXPECT_EQ(problem->info().name, "cartpole");
+  double x[4] = {0, 0.1, 0, 0}, u[1] = {1}, f[4];
+  EXPECT_EQ(problem->Dynamics(0, x, u, f, nullptr), EvalStatus::kOk);
+}
+
+}  // namespace
+}  // namespace trajbench::host
