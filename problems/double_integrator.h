@@ -32,7 +32,8 @@ class DoubleIntegrator {
 
   explicit DoubleIntegrator(const Options& p)
       : d_(p.GetDouble("distance")), T_(p.GetDouble("duration")) {
-    if (!(T_ > 0)) throw OptionError("double-integrator: duration must be positive");
+    if (!(T_ > 0))
+      throw OptionError("double-integrator: duration must be positive");
   }
 
   ProblemInfo Info() const {

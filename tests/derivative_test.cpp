@@ -20,8 +20,9 @@ struct RandomPoint {
 RandomPoint Draw(const ProblemInfo& info, std::mt19937& rng) {
   std::uniform_real_distribution<double> d(-2.0, 2.0);
   RandomPoint p;
-  p.t = info.initial_time + (info.final_time - info.initial_time) *
-                                std::uniform_real_distribution<double>(0, 1)(rng);
+  p.t =
+      info.initial_time + (info.final_time - info.initial_time) *
+                              std::uniform_real_distribution<double>(0, 1)(rng);
   for (int i = 0; i < info.nx(); ++i) p.x.push_back(d(rng));
   for (int j = 0; j < info.nu(); ++j) p.u.push_back(3 * d(rng));
   for (int i = 0; i < info.nx(); ++i) p.mu.push_back(d(rng));
@@ -40,7 +41,8 @@ TEST_P(ProblemDerivatives, MatchCentralDifferencesAtRandomPoints) {
     RandomPoint p = Draw(problem->info(), rng);
     DerivativeCheckReport r =
         CheckProblemDerivatives(*problem, p.t, p.x, p.u, p.mu, p.w, p.nu);
-    EXPECT_TRUE(r.ok) << GetParam() << " trial " << trial << ": " << r.Summary();
+    EXPECT_TRUE(r.ok) << GetParam() << " trial " << trial << ": "
+                      << r.Summary();
     EXPECT_GT(r.entries_checked, 0);
   }
 }
@@ -70,16 +72,16 @@ class WrongJacobian final : public Problem {
                          double* g) const noexcept override {
     return inner_.RunningCost(t, x, u, l, g);
   }
-  EvalStatus PathConstraints(double t, const double* x, const double* u, double* c,
-                             double* j) const noexcept override {
+  EvalStatus PathConstraints(double t, const double* x, const double* u,
+                             double* c, double* j) const noexcept override {
     return inner_.PathConstraints(t, x, u, c, j);
   }
   EvalStatus TerminalCost(double t, const double* x, double* c,
                           double* g) const noexcept override {
     return inner_.TerminalCost(t, x, c, g);
   }
-  EvalStatus PointHessian(double t, const double* x, const double* u, const double* mu,
-                          double w, const double* nu,
+  EvalStatus PointHessian(double t, const double* x, const double* u,
+                          const double* mu, double w, const double* nu,
                           double* h) const noexcept override {
     return inner_.PointHessian(t, x, u, mu, w, nu, h);
   }
@@ -87,10 +89,13 @@ class WrongJacobian final : public Problem {
                              double* h) const noexcept override {
     return inner_.TerminalHessian(t, x, w, h);
   }
-  bool AnalyticSolution(double t, double* x, double* u) const noexcept override {
+  bool AnalyticSolution(double t, double* x,
+                        double* u) const noexcept override {
     return inner_.AnalyticSolution(t, x, u);
   }
-  const char* last_error() const noexcept override { return inner_.last_error(); }
+  const char* last_error() const noexcept override {
+    return inner_.last_error();
+  }
 
  private:
   const Problem& inner_;

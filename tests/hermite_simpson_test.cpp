@@ -26,7 +26,8 @@ Transcribed Make(const std::string& problem_name, const Grid& grid) {
   t.transcription = host::Registry::Create<Transcription>(
       reg.Require(PluginKind::kTranscription, "hermite-simpson"), {});
   const ProblemInfo& info = t.problem->info();
-  Trajectory guess = DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
+  Trajectory guess =
+      DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
   std::string error;
   t.nlp.reset(t.transcription->Transcribe(*t.problem, grid, guess, &error));
   EXPECT_NE(t.nlp, nullptr) << error;
@@ -40,7 +41,8 @@ Grid Stretched(int n) {
   return g;
 }
 
-class HermiteSimpsonDerivatives : public ::testing::TestWithParam<std::string> {};
+class HermiteSimpsonDerivatives : public ::testing::TestWithParam<std::string> {
+};
 
 TEST_P(HermiteSimpsonDerivatives, JacobianAndHessianMatchCentralDifferences) {
   Transcribed t = Make(GetParam(), Stretched(6));
@@ -54,8 +56,10 @@ TEST_P(HermiteSimpsonDerivatives, JacobianAndHessianMatchCentralDifferences) {
     std::vector<double> z(z0), lambda(d.m);
     for (double& v : z) v += noise(rng);
     for (double& v : lambda) v = noise(rng);
-    DerivativeCheckReport r = CheckNlpDerivatives(*t.nlp, z, 0.5 + trial, lambda);
-    EXPECT_TRUE(r.ok) << GetParam() << " trial " << trial << ": " << r.Summary();
+    DerivativeCheckReport r =
+        CheckNlpDerivatives(*t.nlp, z, 0.5 + trial, lambda);
+    EXPECT_TRUE(r.ok) << GetParam() << " trial " << trial << ": "
+                      << r.Summary();
     EXPECT_GE(r.entries_checked, d.n + d.m * d.n);
   }
 }

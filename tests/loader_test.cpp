@@ -33,15 +33,16 @@ TEST(Loader, RejectsAnotherBuildTag) {
   EXPECT_TRUE(r.plugins().empty());
   EXPECT_EQ(FailureFor(r, "broken_bad_build_tag.so"),
             "build tag mismatch: plugin built as "
-            "'clang-99;libc++-1;eigen-9.9.9;debug;cxx202302', host is '" TRAJBENCH_BUILD_TAG
-            "'");
+            "'clang-99;libc++-1;eigen-9.9.9;debug;cxx202302', host is "
+            "'" TRAJBENCH_BUILD_TAG "'");
 }
 
 TEST(Loader, RejectsALibraryWithoutEntryPoint) {
   Registry r;
   r.LoadLibrary(kBroken + "/broken_no_entry.so");
-  EXPECT_EQ(FailureFor(r, "broken_no_entry.so"),
-            "not a trajbench plugin: no entry point 'trajbench_plugin_descriptor'");
+  EXPECT_EQ(
+      FailureFor(r, "broken_no_entry.so"),
+      "not a trajbench plugin: no entry point 'trajbench_plugin_descriptor'");
 }
 
 TEST(Loader, ReportsAFileThatIsNotALibrary) {
@@ -66,8 +67,10 @@ TEST(Loader, AThrowingFactoryBecomesAPluginErrorWithItsMessage) {
   } catch (const PluginError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("solver 'throwing-solver'"), std::string::npos) << what;
-    EXPECT_NE(what.find("broken_throwing_factory.so"), std::string::npos) << what;
-    EXPECT_NE(what.find("deliberate failure in the constructor"), std::string::npos)
+    EXPECT_NE(what.find("broken_throwing_factory.so"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("deliberate failure in the constructor"),
+              std::string::npos)
         << what;
   }
 }
@@ -110,9 +113,10 @@ TEST(Registry, UnknownOptionKeyAndMalformedValue) {
         try {
           Registry::ResolveOptions(cartpole, {{"m_pol", "1"}});
         } catch (const UsageError& e) {
-          EXPECT_EQ(std::string(e.what()).rfind(
-                        "problem 'cartpole': unknown option 'm_pol' (known: ", 0),
-                    0u)
+          EXPECT_EQ(
+              std::string(e.what()).rfind(
+                  "problem 'cartpole': unknown option 'm_pol' (known: ", 0),
+              0u)
               << e.what();
           throw;
         }
@@ -132,8 +136,10 @@ TEST(Registry, UnknownOptionKeyAndMalformedValue) {
 }
 
 TEST(Registry, IpoptOptionsAreCheckedAgainstIpoptsOwnRegistry) {
-  const auto& ipopt = testing::BuildRegistry().Require(PluginKind::kSolver, "ipopt");
-  Options o = Registry::ResolveOptions(ipopt, {{"mu_strategy", "adaptive"}, {"tol", "1e-10"}});
+  const auto& ipopt =
+      testing::BuildRegistry().Require(PluginKind::kSolver, "ipopt");
+  Options o = Registry::ResolveOptions(
+      ipopt, {{"mu_strategy", "adaptive"}, {"tol", "1e-10"}});
   EXPECT_EQ(o.extras().size(), 2u);
   auto message = [&](const OptionList& l) {
     try {
@@ -149,10 +155,12 @@ TEST(Registry, IpoptOptionsAreCheckedAgainstIpoptsOwnRegistry) {
             "solver 'ipopt': malformed value 'small' for Ipopt option 'tol': "
             "expected a number");
   EXPECT_EQ(message({{"mu_strategy", "sideways"}}),
-            "solver 'ipopt': invalid value 'sideways' for Ipopt option 'mu_strategy'");
-  EXPECT_EQ(message({{"hessian_approximation", "guess"}}),
-            "solver 'ipopt': malformed value 'guess' for option "
-            "'hessian_approximation': expected one of 'exact' 'limited-memory'");
+            "solver 'ipopt': invalid value 'sideways' for Ipopt option "
+            "'mu_strategy'");
+  EXPECT_EQ(
+      message({{"hessian_approximation", "guess"}}),
+      "solver 'ipopt': malformed value 'guess' for option "
+      "'hessian_approximation': expected one of 'exact' 'limited-memory'");
 }
 
 TEST(Registry, AnInstanceKeepsItsLibraryLoaded) {
@@ -160,7 +168,8 @@ TEST(Registry, AnInstanceKeepsItsLibraryLoaded) {
   {
     Registry r;
     r.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_problems.so");
-    problem = Registry::Create<Problem>(r.Require(PluginKind::kProblem, "cartpole"), {});
+    problem = Registry::Create<Problem>(
+        r.Require(PluginKind::kProblem, "cartpole"), {});
   }
   // The registry is gone; the problem's code must still be there.
   EXPECT_EQ(problem->info().name, "cartpole");

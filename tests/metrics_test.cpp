@@ -110,9 +110,11 @@ TEST(Metrics, NanFromTheDynamicsIsAnErrorThatNamesTheFunction) {
   tr.x = {1, -1};
   tr.u = {0, 0};
   Metrics m = ComputeMetrics(p, tr);
-  EXPECT_EQ(m.error.rfind("evaluating the trajectory: dynamics of 'sqrt' is not "
-                          "finite at t = ", 0),
-            0u)
+  EXPECT_EQ(
+      m.error.rfind("evaluating the trajectory: dynamics of 'sqrt' is not "
+                    "finite at t = ",
+                    0),
+      0u)
       << m.error;
   EXPECT_FALSE(m.feasible);
 }

@@ -13,7 +13,8 @@ const std::vector<OptionSpec> kSpecs = {
 };
 
 TEST(Options, DefaultsAndOverridesAreResolvedAndTyped) {
-  Options o = Options::Resolve(kSpecs, {{"steps", "7"}, {"verbose", "yes"}}, false);
+  Options o =
+      Options::Resolve(kSpecs, {{"steps", "7"}, {"verbose", "yes"}}, false);
   EXPECT_EQ(o.GetInt("steps"), 7);
   EXPECT_EQ(o.GetString("rule"), "trapezoid");
   EXPECT_DOUBLE_EQ(o.GetDouble("tol"), 1e-8);

@@ -8,8 +8,8 @@
 namespace trajbench {
 namespace {
 
-Trajectory OnKnots(std::vector<double> t, double (*x)(double), double (*dx)(double),
-                   double (*u)(double)) {
+Trajectory OnKnots(std::vector<double> t, double (*x)(double),
+                   double (*dx)(double), double (*u)(double)) {
   Trajectory tr;
   tr.nx = 1;
   tr.nu = 1;

@@ -39,15 +39,15 @@ int ListPlugins(const Registry& registry, bool verbose) {
   fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n", "kind", "name", "version",
              "backend", "file");
   for (const auto& p : registry.plugins()) {
-    fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n", trajbench::PluginKindName(p.kind),
-               p.name, p.version, p.backend_version.empty() ? "-" : p.backend_version,
-               p.path);
+    fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n",
+               trajbench::PluginKindName(p.kind), p.name, p.version,
+               p.backend_version.empty() ? "-" : p.backend_version, p.path);
     if (verbose) {
       fmt::print("    {} [capabilities: {}]\n", p.description,
                  Capabilities(p.capabilities));
       for (const auto& o : p.options) {
-        fmt::print("    --option {}.{}=<{}> (default '{}'): {}\n", p.name, o.name,
-                   trajbench::OptionTypeName(o.type), o.default_value,
+        fmt::print("    --option {}.{}=<{}> (default '{}'): {}\n", p.name,
+                   o.name, trajbench::OptionTypeName(o.type), o.default_value,
                    o.description);
       }
       if (p.accepts_extra_options) {
@@ -68,8 +68,8 @@ int ListPlugins(const Registry& registry, bool verbose) {
 }
 
 int ListProblems(const Registry& registry) {
-  fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem", "nx",
-             "nu", "path", "horizon", "N", "reference", "source");
+  fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem",
+             "nx", "nu", "path", "horizon", "N", "reference", "source");
   for (const auto& p : registry.plugins()) {
     if (p.kind != PluginKind::kProblem) continue;
     try {
@@ -109,7 +109,8 @@ int main(int argc, char** argv) {
   };
 
   bool verbose = false;
-  auto* plugins = app.add_subcommand("plugins", "List plugins and load failures");
+  auto* plugins =
+      app.add_subcommand("plugins", "List plugins and load failures");
   add_dirs(plugins);
   plugins->add_flag("-v,--verbose", verbose, "Show options and capabilities");
 
@@ -118,29 +119,35 @@ int main(int argc, char** argv) {
 
   trajbench::host::RunSpec spec;
   bool json = false;
-  auto* solve = app.add_subcommand("solve", "Run one cell and print its metrics");
+  auto* solve =
+      app.add_subcommand("solve", "Run one cell and print its metrics");
   add_dirs(solve);
   solve->add_option("--problem", spec.problem, "Problem name")->required();
   solve->add_option("--transcription", spec.transcription, "Transcription")
       ->required();
   solve->add_option("--solver", spec.solver, "Solver name")->required();
-  solve->add_option("--intervals", spec.intervals,
-                    "Number of mesh intervals N (default: the problem's)")
+  solve
+      ->add_option("--intervals", spec.intervals,
+                   "Number of mesh intervals N (default: the problem's)")
       ->check(CLI::PositiveNumber);
   solve->add_option("--init", spec.initializer, "Initializer name")
       ->default_val("linear");
   solve->add_option("--option", spec.options,
                     "plugin.key=value, for any plugin of the run (repeatable)");
-  solve->add_option("--tolerance", spec.settings.optimality_tolerance,
-                    "Optimality tolerance mapped onto every solver")
+  solve
+      ->add_option("--tolerance", spec.settings.optimality_tolerance,
+                   "Optimality tolerance mapped onto every solver")
       ->default_val(spec.settings.optimality_tolerance);
-  solve->add_option("--feasibility-tolerance", spec.settings.feasibility_tolerance,
-                    "Constraint violation tolerance mapped onto every solver")
+  solve
+      ->add_option("--feasibility-tolerance",
+                   spec.settings.feasibility_tolerance,
+                   "Constraint violation tolerance mapped onto every solver")
       ->default_val(spec.settings.feasibility_tolerance);
   solve->add_option("--max-iterations", spec.settings.max_iterations)
       ->default_val(spec.settings.max_iterations);
-  solve->add_option("--time-limit", spec.settings.max_wall_time,
-                    "Solver-side wall time limit in seconds (0: none)")
+  solve
+      ->add_option("--time-limit", spec.settings.max_wall_time,
+                   "Solver-side wall time limit in seconds (0: none)")
       ->default_val(spec.settings.max_wall_time);
   solve->add_flag("--json", json, "Print one JSON object");
 

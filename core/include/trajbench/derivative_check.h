@@ -26,8 +26,8 @@ struct DerivativeCheckReport {
   double max_error = 0.0;  // Largest error measure over all entries checked.
   std::string worst;       // Which entry, with both values; empty if none.
   int entries_checked = 0;
-  bool ok = true;          // max_error <= tolerance and every eval succeeded.
-  std::string failure;     // An evaluation that failed, if any.
+  bool ok = true;       // max_error <= tolerance and every eval succeeded.
+  std::string failure;  // An evaluation that failed, if any.
 
   // Merges another report into this one.
   void Merge(const DerivativeCheckReport& other);

@@ -17,8 +17,7 @@ class Initializer {
   // horizon (the guess of t_f for a free final time). False on failure,
   // with the reason in *error.
   virtual bool Initialize(const Problem& problem, const Grid& grid,
-                          Trajectory* guess,
-                          std::string* error) noexcept = 0;
+                          Trajectory* guess, std::string* error) noexcept = 0;
 };
 
 // What initializer authors derive from: DoInitialize may throw.

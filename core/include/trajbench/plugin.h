@@ -77,7 +77,7 @@
 #define TRAJBENCH_NDEBUG_TAG "debug"
 #endif
 // E.g. "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx202002".
-#define TRAJBENCH_BUILD_TAG                                          \
+#define TRAJBENCH_BUILD_TAG \
   TRAJBENCH_COMPILER_TAG ";" TRAJBENCH_STDLIB_TAG                    \
                          ";eigen-" TRAJBENCH_STR(EIGEN_WORLD_VERSION) "." \
                              TRAJBENCH_STR(EIGEN_MAJOR_VERSION) "."       \
@@ -171,7 +171,8 @@ int32_t CreateInstance(const char* const* keys, const char* const* values,
   try {
     PluginMeta meta = T::Meta();
     std::vector<std::pair<std::string, std::string>> overrides;
-    for (size_t i = 0; i < count; ++i) overrides.emplace_back(keys[i], values[i]);
+    for (size_t i = 0; i < count; ++i)
+      overrides.emplace_back(keys[i], values[i]);
     Options options = Options::Resolve(meta.options, overrides,
                                        meta.validate_extra_option != nullptr);
     for (const auto& [key, value] : options.extras()) {
@@ -216,7 +217,9 @@ struct LibraryStorage {
   std::string error;
   TrajbenchLibraryDescriptor descriptor{};
 
-  const char* Keep(std::string s) { return strings.emplace_back(std::move(s)).c_str(); }
+  const char* Keep(std::string s) {
+    return strings.emplace_back(std::move(s)).c_str();
+  }
 
   template <class T>
   void Add() {
@@ -277,11 +280,12 @@ const TrajbenchLibraryDescriptor* DescribeLibrary() noexcept {
 }  // namespace trajbench
 
 // Defines the library's entry point for the listed plugin classes.
-#define TRAJBENCH_PLUGIN(...)                                        \
-  extern "C" __attribute__((visibility("default")))                  \
-  const TrajbenchLibraryDescriptor* trajbench_plugin_descriptor(void) { \
-    return ::trajbench::internal::DescribeLibrary<__VA_ARGS__>();    \
-  }                                                                  \
+#define TRAJBENCH_PLUGIN(...)                                     \
+  extern "C" __attribute__((visibility("default")))               \
+  const TrajbenchLibraryDescriptor*                               \
+  trajbench_plugin_descriptor(void) {                             \
+    return ::trajbench::internal::DescribeLibrary<__VA_ARGS__>(); \
+  }                                                               \
   static_assert(true, "")
 
 #endif  // TRAJBENCH_PLUGIN_H_

@@ -27,9 +27,9 @@ enum Capability : uint64_t {
   kSupportsFreeFinalTime = 1u << 0,
   kSupportsPathConstraints = 1u << 1,
   kSupportsBounds = 1u << 2,
-  kNeedsExactHessian = 1u << 3,     // Solver: fails without a Hessian.
+  kNeedsExactHessian = 1u << 3,      // Solver: fails without a Hessian.
   kNeedsDenseDerivatives = 1u << 4,  // Solver: densifies Jacobians.
-  kProvidesHessian = 1u << 5,       // Transcription: exact Hessians.
+  kProvidesHessian = 1u << 5,        // Transcription: exact Hessians.
 };
 
 // The reason an extra option is invalid, or empty if it is valid.

@@ -33,10 +33,10 @@ namespace trajbench {
 
 // Where a reference value comes from (../shared/problems.md's kinds).
 enum class ReferenceKind {
-  kAnalytic,      // A closed form.
-  kVerifiedSource,// Read from a named source, with its discretization.
-  kComputed,      // Computed by this project or by the catalog's author.
-  kUnverified,    // Quoted second-hand.
+  kAnalytic,        // A closed form.
+  kVerifiedSource,  // Read from a named source, with its discretization.
+  kComputed,        // Computed by this project or by the catalog's author.
+  kUnverified,      // Quoted second-hand.
 };
 std::string_view ReferenceKindName(ReferenceKind kind);
 
@@ -102,12 +102,10 @@ class Problem {
                               double* xdot, double* jac) const noexcept = 0;
   // L(t, x, u); if grad is non-null, also dL/dz (nz).
   virtual EvalStatus RunningCost(double t, const double* x, const double* u,
-                                 double* cost,
-                                 double* grad) const noexcept = 0;
+                                 double* cost, double* grad) const noexcept = 0;
   // c(t, x, u) (num_path); if jac is non-null, also dc/dz (num_path * nz).
-  virtual EvalStatus PathConstraints(double t, const double* x,
-                                     const double* u, double* c,
-                                     double* jac) const noexcept = 0;
+  virtual EvalStatus PathConstraints(double t, const double* x, const double* u,
+                                     double* c, double* jac) const noexcept = 0;
   // Phi(t_f, x_f); if grad is non-null, also dPhi/d(x_f, t_f) (nx + 1).
   virtual EvalStatus TerminalCost(double tf, const double* xf, double* cost,
                                   double* grad) const noexcept = 0;
@@ -117,8 +115,7 @@ class Problem {
   // mu with nx entries, nu with num_path entries (null if num_path == 0).
   // This is every second-order term a transcription needs at one point.
   virtual EvalStatus PointHessian(double t, const double* x, const double* u,
-                                  const double* mu, double w,
-                                  const double* nu,
+                                  const double* mu, double w, const double* nu,
                                   double* hess) const noexcept = 0;
   // Hessian ((nx + 1)^2) of w * Phi with respect to (x_f, t_f).
   virtual EvalStatus TerminalHessian(double tf, const double* xf, double w,

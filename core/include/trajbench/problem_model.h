@@ -98,37 +98,45 @@ class OcpProblem final : public Problem {
   const Model& model() const { return model_; }
   const ProblemInfo& info() const noexcept override { return info_; }
 
-  EvalStatus Dynamics(double t, const double* x, const double* u,
-                      double* xdot, double* jac) const noexcept override {
-    return Guard("dynamics", t, [&] {
-      if (jac == nullptr) {
-        Vec<double, kNx> f = model_.Dynamics(t, MapX(x), MapU(u));
-        Store<kNx>(xdot, f);
-        return;
-      }
-      Vec<AD1, kNz> z = Seed1(t, x, u);
-      Vec<AD1, kNx> f = model_.Dynamics(z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
-                                        Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
-      for (int r = 0; r < kNx; ++r) {
-        xdot[r] = f(r).value();
-        Store<kNz>(jac + r * kNz, f(r).derivatives());
-      }
-    }, xdot, kNx, jac, kNx * kNz);
+  EvalStatus Dynamics(double t, const double* x, const double* u, double* xdot,
+                      double* jac) const noexcept override {
+    return Guard(
+        "dynamics", t,
+        [&] {
+          if (jac == nullptr) {
+            Vec<double, kNx> f = model_.Dynamics(t, MapX(x), MapU(u));
+            Store<kNx>(xdot, f);
+            return;
+          }
+          Vec<AD1, kNz> z = Seed1(t, x, u);
+          Vec<AD1, kNx> f =
+              model_.Dynamics(z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+                              Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+          for (int r = 0; r < kNx; ++r) {
+            xdot[r] = f(r).value();
+            Store<kNz>(jac + r * kNz, f(r).derivatives());
+          }
+        },
+        xdot, kNx, jac, kNx * kNz);
   }
 
   EvalStatus RunningCost(double t, const double* x, const double* u,
                          double* cost, double* grad) const noexcept override {
-    return Guard("running cost", t, [&] {
-      if (grad == nullptr) {
-        *cost = model_.RunningCost(t, MapX(x), MapU(u));
-        return;
-      }
-      Vec<AD1, kNz> z = Seed1(t, x, u);
-      AD1 l = model_.RunningCost(z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
-                                 Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
-      *cost = l.value();
-      Store<kNz>(grad, l.derivatives());
-    }, cost, 1, grad, kNz);
+    return Guard(
+        "running cost", t,
+        [&] {
+          if (grad == nullptr) {
+            *cost = model_.RunningCost(t, MapX(x), MapU(u));
+            return;
+          }
+          Vec<AD1, kNz> z = Seed1(t, x, u);
+          AD1 l = model_.RunningCost(
+              z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+              Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+          *cost = l.value();
+          Store<kNz>(grad, l.derivatives());
+        },
+        cost, 1, grad, kNz);
   }
 
   EvalStatus PathConstraints(double t, const double* x, const double* u,
@@ -136,81 +144,96 @@ class OcpProblem final : public Problem {
     if constexpr (kNc == 0) {
       return EvalStatus::kOk;
     } else {
-      return Guard("path constraints", t, [&] {
-        if (jac == nullptr) {
-          Vec<double, kNc> v = model_.PathConstraints(t, MapX(x), MapU(u));
-          Store<kNc>(c, v);
-          return;
-        }
-        Vec<AD1, kNz> z = Seed1(t, x, u);
-        Vec<AD1, kNc> v = model_.PathConstraints(
-            z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
-            Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
-        for (int r = 0; r < kNc; ++r) {
-          c[r] = v(r).value();
-          Store<kNz>(jac + r * kNz, v(r).derivatives());
-        }
-      }, c, kNc, jac, kNc * kNz);
+      return Guard(
+          "path constraints", t,
+          [&] {
+            if (jac == nullptr) {
+              Vec<double, kNc> v = model_.PathConstraints(t, MapX(x), MapU(u));
+              Store<kNc>(c, v);
+              return;
+            }
+            Vec<AD1, kNz> z = Seed1(t, x, u);
+            Vec<AD1, kNc> v = model_.PathConstraints(
+                z(kNz - 1), Vec<AD1, kNx>(z.template head<kNx>()),
+                Vec<AD1, kNu>(z.template segment<kNu>(kNx)));
+            for (int r = 0; r < kNc; ++r) {
+              c[r] = v(r).value();
+              Store<kNz>(jac + r * kNz, v(r).derivatives());
+            }
+          },
+          c, kNc, jac, kNc * kNz);
     }
   }
 
   EvalStatus TerminalCost(double tf, const double* xf, double* cost,
                           double* grad) const noexcept override {
-    return Guard("terminal cost", tf, [&] {
-      if (grad == nullptr) {
-        *cost = model_.TerminalCost(tf, MapX(xf));
-        return;
-      }
-      using T1 = Eigen::AutoDiffScalar<Vec<double, kNx + 1>>;
-      Vec<T1, kNx> xs;
-      for (int i = 0; i < kNx; ++i) {
-        xs(i) = T1(xf[i], kNx + 1, i);
-      }
-      T1 phi = model_.TerminalCost(T1(tf, kNx + 1, kNx), xs);
-      *cost = phi.value();
-      Store<kNx + 1>(grad, phi.derivatives());
-    }, cost, 1, grad, kNx + 1);
+    return Guard(
+        "terminal cost", tf,
+        [&] {
+          if (grad == nullptr) {
+            *cost = model_.TerminalCost(tf, MapX(xf));
+            return;
+          }
+          using T1 = Eigen::AutoDiffScalar<Vec<double, kNx + 1>>;
+          Vec<T1, kNx> xs;
+          for (int i = 0; i < kNx; ++i) {
+            xs(i) = T1(xf[i], kNx + 1, i);
+          }
+          T1 phi = model_.TerminalCost(T1(tf, kNx + 1, kNx), xs);
+          *cost = phi.value();
+          Store<kNx + 1>(grad, phi.derivatives());
+        },
+        cost, 1, grad, kNx + 1);
   }
 
   EvalStatus PointHessian(double t, const double* x, const double* u,
                           const double* mu, double w, const double* nu,
                           double* hess) const noexcept override {
-    return Guard("point Hessian", t, [&] {
-      Vec<AD2, kNz> z = Seed2<kNz>([&](int j) {
-        return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-      });
-      Vec<AD2, kNx> xs = z.template head<kNx>();
-      Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
-      const AD2& ts = z(kNz - 1);
-      AD2 s = AD2(0.0);
-      Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
-      for (int r = 0; r < kNx; ++r) {
-        if (mu[r] != 0.0) s += mu[r] * f(r);
-      }
-      if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
-      if constexpr (kNc > 0) {
-        Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
-        for (int r = 0; r < kNc; ++r) {
-          if (nu[r] != 0.0) s += nu[r] * c(r);
-        }
-      }
-      Unpack<kNz>(s, hess);
-    }, hess, kNz * kNz, nullptr, 0);
+    return Guard(
+        "point Hessian", t,
+        [&] {
+          Vec<AD2, kNz> z = Seed2<kNz>([&](int j) {
+            return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
+          });
+          Vec<AD2, kNx> xs = z.template head<kNx>();
+          Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
+          const AD2& ts = z(kNz - 1);
+          AD2 s = AD2(0.0);
+          Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
+          for (int r = 0; r < kNx; ++r) {
+            if (mu[r] != 0.0) s += mu[r] * f(r);
+          }
+          if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
+          if constexpr (kNc > 0) {
+            Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
+            for (int r = 0; r < kNc; ++r) {
+              if (nu[r] != 0.0) s += nu[r] * c(r);
+            }
+          }
+          Unpack<kNz>(s, hess);
+        },
+        hess, kNz * kNz, nullptr, 0);
   }
 
   EvalStatus TerminalHessian(double tf, const double* xf, double w,
                              double* hess) const noexcept override {
     constexpr int kNt = kNx + 1;
-    return Guard("terminal Hessian", tf, [&] {
-      using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
-      using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
-      Vec<Outer, kNt> z = Seed2<kNt>([&](int j) { return j < kNx ? xf[j] : tf; });
-      Outer phi = w * model_.TerminalCost(z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
-      Unpack<kNt>(phi, hess);
-    }, hess, kNt * kNt, nullptr, 0);
+    return Guard(
+        "terminal Hessian", tf,
+        [&] {
+          using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
+          using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
+          Vec<Outer, kNt> z =
+              Seed2<kNt>([&](int j) { return j < kNx ? xf[j] : tf; });
+          Outer phi = w * model_.TerminalCost(
+                              z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
+          Unpack<kNt>(phi, hess);
+        },
+        hess, kNt * kNt, nullptr, 0);
   }
 
-  bool AnalyticSolution(double t, double* x, double* u) const noexcept override {
+  bool AnalyticSolution(double t, double* x,
+                        double* u) const noexcept override {
     if constexpr (requires(const Model& m, double* p) {
                     { m.AnalyticSolution(0.0, p, p) } -> std::same_as<bool>;
                   }) {
@@ -264,7 +287,8 @@ class OcpProblem final : public Problem {
       z(j).value() = Inner(value(j), n, j);
       z(j).derivatives().resize(n);
       for (int k = 0; k < n; ++k) {
-        z(j).derivatives()(k) = Inner(j == k ? 1.0 : 0.0, Vec<double, n>::Zero());
+        z(j).derivatives()(k) =
+            Inner(j == k ? 1.0 : 0.0, Vec<double, n>::Zero());
       }
     }
     return z;
@@ -288,8 +312,8 @@ class OcpProblem final : public Problem {
     try {
       body();
     } catch (const std::exception& e) {
-      internal::ThreadProblemError() = std::string(what) + " of '" +
-                                       info_.name + "' threw: " + e.what();
+      internal::ThreadProblemError() =
+          std::string(what) + " of '" + info_.name + "' threw: " + e.what();
       return EvalStatus::kFatal;
     } catch (...) {
       internal::ThreadProblemError() =
@@ -306,9 +330,9 @@ class OcpProblem final : public Problem {
   }
 
   EvalStatus NonFinite(const char* what, double t) const {
-    internal::ThreadProblemError() = std::string(what) + " of '" + info_.name +
-                                     "' is not finite at t = " +
-                                     std::to_string(t);
+    internal::ThreadProblemError() =
+        std::string(what) + " of '" + info_.name +
+        "' is not finite at t = " + std::to_string(t);
     return EvalStatus::kEvalError;
   }
 

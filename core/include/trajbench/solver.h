@@ -35,7 +35,7 @@ struct SolveResult {
   SolveStatus status = SolveStatus::kError;
   int native_code = 0;
   std::string native_message;
-  std::vector<double> z;  // Final point, n entries (empty if none).
+  std::vector<double> z;   // Final point, n entries (empty if none).
   double objective = 0.0;  // As the solver reports it.
   int iterations = 0;
   std::vector<IterationRecord> history;

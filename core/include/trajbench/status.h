@@ -35,12 +35,12 @@ enum class SolveStatus : int {
   kIterationLimit = 3,  // Stopped at its iteration limit.
   kTimeLimit = 4,       // Stopped at its own time limit.
   kDiverged = 5,        // Iterates diverged, or the search direction failed.
-  kEvalError = 6,       // An evaluation failed and the solver could not recover.
-  kSkipped = 7,         // The cell was not run (unsupported capability).
-  kCrashed = 8,         // The run's process died (signal).
-  kTimeout = 9,         // The harness killed the run at its wall-time limit.
-  kOutOfMemory = 10,    // The run exceeded its memory limit.
-  kError = 11,          // Anything else: bad configuration, internal error.
+  kEvalError = 6,     // An evaluation failed and the solver could not recover.
+  kSkipped = 7,       // The cell was not run (unsupported capability).
+  kCrashed = 8,       // The run's process died (signal).
+  kTimeout = 9,       // The harness killed the run at its wall-time limit.
+  kOutOfMemory = 10,  // The run exceeded its memory limit.
+  kError = 11,        // Anything else: bad configuration, internal error.
 };
 
 // Stable lower-case names, used as the `status` value in every output.

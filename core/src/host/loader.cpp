@@ -64,10 +64,9 @@ std::vector<std::string> Registry::SearchPath(
   if (const char* env = std::getenv("TRAJBENCH_PLUGIN_PATH")) {
     for (const std::string& d : Split(env, ':')) dirs.push_back(d);
   }
-  dirs.push_back(
-      (std::filesystem::path(ExecutableDirectory()).parent_path() / "lib" /
-       "trajbench" / "plugins")
-          .string());
+  dirs.push_back((std::filesystem::path(ExecutableDirectory()).parent_path() /
+                  "lib" / "trajbench" / "plugins")
+                     .string());
   return dirs;
 }
 
@@ -107,7 +106,10 @@ void Registry::LoadLibrary(const std::string& path) {
   dlerror();
   void* symbol = dlsym(handle, TRAJBENCH_ENTRY_POINT_NAME);
   if (symbol == nullptr) {
-    failures_.push_back({path, "not a trajbench plugin: no entry point '" TRAJBENCH_ENTRY_POINT_NAME "'"});
+    failures_.push_back(
+        {path,
+         "not a trajbench plugin: no entry point '" TRAJBENCH_ENTRY_POINT_NAME
+         "'"});
     return;
   }
   auto entry_point = reinterpret_cast<TrajbenchEntryPoint>(symbol);
@@ -119,11 +121,11 @@ void Registry::LoadLibrary(const std::string& path) {
   // Version and build tag first: nothing else of an incompatible library is
   // read or called.
   if (d->abi_version != TRAJBENCH_ABI_VERSION) {
-    failures_.push_back(
-        {path, "ABI version mismatch: plugin has " +
-                   std::to_string(d->abi_version) + ", host expects " +
-                   std::to_string(TRAJBENCH_ABI_VERSION) +
-                   " (rebuild the plugin against this SDK)"});
+    failures_.push_back({path, "ABI version mismatch: plugin has " +
+                                   std::to_string(d->abi_version) +
+                                   ", host expects " +
+                                   std::to_string(TRAJBENCH_ABI_VERSION) +
+                                   " (rebuild the plugin against this SDK)"});
     return;
   }
   const std::string tag = Str(d->build_tag);
@@ -151,7 +153,8 @@ void Registry::LoadLibrary(const std::string& path) {
     r.capabilities = e.capabilities;
     r.max_variables = e.max_variables;
     try {
-      for (uint32_t k = 0; k < e.num_options; ++k) r.options.push_back(FromC(e.options[k]));
+      for (uint32_t k = 0; k < e.num_options; ++k)
+        r.options.push_back(FromC(e.options[k]));
     } catch (const std::exception& ex) {
       failures_.push_back({path, "plugin '" + r.name + "': " + ex.what()});
       continue;
@@ -162,7 +165,8 @@ void Registry::LoadLibrary(const std::string& path) {
     r.entry = &e;
     if (r.kind < PluginKind::kProblem || r.kind > PluginKind::kInitializer ||
         e.create == nullptr || e.destroy == nullptr) {
-      failures_.push_back({path, "plugin '" + r.name + "' has an invalid entry"});
+      failures_.push_back(
+          {path, "plugin '" + r.name + "' has an invalid entry"});
       continue;
     }
     if (const PluginRecord* first = Find(r.kind, r.name)) {

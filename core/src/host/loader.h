@@ -101,10 +101,9 @@ class Registry {
     void* object = CreateRaw(plugin, overrides);
     std::shared_ptr<Library> keep = plugin.library;
     auto destroy = plugin.entry->destroy;
-    return Instance<Interface>(static_cast<Interface*>(object),
-                               [keep, destroy](Interface* p) {
-                                 destroy(static_cast<void*>(p));
-                               });
+    return Instance<Interface>(
+        static_cast<Interface*>(object),
+        [keep, destroy](Interface* p) { destroy(static_cast<void*>(p)); });
   }
 
  private:

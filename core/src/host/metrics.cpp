@@ -32,8 +32,16 @@ struct Evaluator {
   std::vector<double> x, xd, u, f, c;
 
   Evaluator(const Problem& p, const Trajectory& t)
-      : problem(p), traj(t), nx(p.info().nx()), nu(p.info().nu()),
-        nc(p.info().num_path), x(nx), xd(nx), u(nu), f(nx), c(nc) {}
+      : problem(p),
+        traj(t),
+        nx(p.info().nx()),
+        nu(p.info().nu()),
+        nc(p.info().num_path),
+        x(nx),
+        xd(nx),
+        u(nu),
+        f(nx),
+        c(nc) {}
 
   // Samples x, x', u and f at time; throws EvalError if f fails.
   void At(double time) {
@@ -99,10 +107,12 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
       ev.At(t);
       dense_defect = std::max(dense_defect, ev.Defect());
       for (int i = 0; i < nx; ++i) {
-        bounds = std::max(bounds, Excess(ev.x[i], info.x_lower[i], info.x_upper[i]));
+        bounds =
+            std::max(bounds, Excess(ev.x[i], info.x_lower[i], info.x_upper[i]));
       }
       for (int j = 0; j < nu; ++j) {
-        bounds = std::max(bounds, Excess(ev.u[j], info.u_lower[j], info.u_upper[j]));
+        bounds =
+            std::max(bounds, Excess(ev.u[j], info.u_lower[j], info.u_upper[j]));
       }
       if (nc > 0) {
         if (problem.PathConstraints(t, ev.x.data(), ev.u.data(), ev.c.data(),
@@ -112,8 +122,10 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
         for (int r = 0; r < nc; ++r) path = std::max(path, ev.c[r]);
       }
       if (analytic && problem.AnalyticSolution(t, xs.data(), us.data())) {
-        for (int i = 0; i < nx; ++i) serr = std::max(serr, std::abs(ev.x[i] - xs[i]));
-        for (int j = 0; j < nu; ++j) cerr = std::max(cerr, std::abs(ev.u[j] - us[j]));
+        for (int i = 0; i < nx; ++i)
+          serr = std::max(serr, std::abs(ev.x[i] - xs[i]));
+        for (int j = 0; j < nu; ++j)
+          cerr = std::max(cerr, std::abs(ev.u[j] - us[j]));
       }
     }
     m.dense_defect_max = dense_defect;
@@ -131,11 +143,14 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     traj.State(t0, x0.data());
     traj.State(tf, xf.data());
     for (int i = 0; i < nx; ++i) {
-      boundary = std::max(boundary, Excess(x0[i], info.x0_lower[i], info.x0_upper[i]));
-      boundary = std::max(boundary, Excess(xf[i], info.xf_lower[i], info.xf_upper[i]));
+      boundary =
+          std::max(boundary, Excess(x0[i], info.x0_lower[i], info.x0_upper[i]));
+      boundary =
+          std::max(boundary, Excess(xf[i], info.xf_lower[i], info.xf_upper[i]));
     }
     if (info.free_final_time) {
-      boundary = std::max(boundary, Excess(tf, info.final_time_min, info.final_time_max));
+      boundary = std::max(boundary,
+                          Excess(tf, info.final_time_min, info.final_time_max));
     }
     m.boundary_violation = boundary;
 
@@ -199,9 +214,9 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
         throw EvalError(problem.last_error());
       }
     };
-    auto stepper = odeint::make_controlled(
-        options.resim_tolerance, options.resim_tolerance,
-        odeint::runge_kutta_dopri5<State>());
+    auto stepper = odeint::make_controlled(options.resim_tolerance,
+                                           options.resim_tolerance,
+                                           odeint::runge_kutta_dopri5<State>());
     State x(nx), knot(nx);
     traj.State(traj.t[0], x.data());
     double worst = 0;
@@ -218,7 +233,8 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     m.resim_error = worst;
     double final_error = 0;
     for (int i = 0; i < nx; ++i) {
-      final_error = std::max(final_error, Excess(x[i], info.xf_lower[i], info.xf_upper[i]));
+      final_error = std::max(final_error,
+                             Excess(x[i], info.xf_lower[i], info.xf_upper[i]));
     }
     m.resim_final_error = final_error;
   } catch (const std::exception& e) {

@@ -20,7 +20,8 @@ std::string Command(const std::string& cmd) {
   std::array<char, 256> buf;
   while (fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
   pclose(p);
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' '))
+    out.pop_back();
   return out;
 }
 
@@ -50,8 +51,9 @@ const nlohmann::json& Provenance() {
     j["build_tag"] = TRAJBENCH_BUILD_TAG;
     j["trajbench_version"] = TRAJBENCH_VERSION;
     j["abi_version"] = TRAJBENCH_ABI_VERSION;
-    std::string rev = Command("git -C '" TRAJBENCH_SOURCE_DIR
-                              "' describe --always --dirty --abbrev=12 2>/dev/null");
+    std::string rev =
+        Command("git -C '" TRAJBENCH_SOURCE_DIR
+                "' describe --always --dirty --abbrev=12 2>/dev/null");
     j["git_revision"] = rev.empty() ? "unknown" : rev;
     std::time_t now = std::time(nullptr);
     char stamp[64];

@@ -26,10 +26,13 @@ class TimedNlp final : public Nlp {
       : inner_(inner), seconds_(seconds), counts_(counts) {}
 
   NlpDims dims() const noexcept override { return inner_.dims(); }
-  void Bounds(double* a, double* b, double* c, double* d) const noexcept override {
+  void Bounds(double* a, double* b, double* c,
+              double* d) const noexcept override {
     inner_.Bounds(a, b, c, d);
   }
-  void InitialPoint(double* z) const noexcept override { inner_.InitialPoint(z); }
+  void InitialPoint(double* z) const noexcept override {
+    inner_.InitialPoint(z);
+  }
   void JacobianStructure(int* r, int* c) const noexcept override {
     inner_.JacobianStructure(r, c);
   }
@@ -53,7 +56,9 @@ class TimedNlp final : public Nlp {
                          double* v) noexcept override {
     return Time(&counts_->hess, [&] { return inner_.EvalHessian(z, s, l, v); });
   }
-  const char* last_error() const noexcept override { return inner_.last_error(); }
+  const char* last_error() const noexcept override {
+    return inner_.last_error();
+  }
 
  private:
   template <class F>
@@ -87,10 +92,12 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
   r.spec = spec;
   // Everything the request names must exist and be valid before anything
   // runs: these are usage errors.
-  const PluginRecord& problem_rec = registry.Require(PluginKind::kProblem, spec.problem);
+  const PluginRecord& problem_rec =
+      registry.Require(PluginKind::kProblem, spec.problem);
   const PluginRecord& trans_rec =
       registry.Require(PluginKind::kTranscription, spec.transcription);
-  const PluginRecord& solver_rec = registry.Require(PluginKind::kSolver, spec.solver);
+  const PluginRecord& solver_rec =
+      registry.Require(PluginKind::kSolver, spec.solver);
   const PluginRecord& init_rec =
       registry.Require(PluginKind::kInitializer, spec.initializer);
   struct Role {
@@ -153,10 +160,12 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
       r.native_message = why;
       return r;
     };
-    if (info.free_final_time && !(trans_rec.capabilities & kSupportsFreeFinalTime)) {
+    if (info.free_final_time &&
+        !(trans_rec.capabilities & kSupportsFreeFinalTime)) {
       return skip(Describe(trans_rec) + " does not support a free final time");
     }
-    if (info.num_path > 0 && !(trans_rec.capabilities & kSupportsPathConstraints)) {
+    if (info.num_path > 0 &&
+        !(trans_rec.capabilities & kSupportsPathConstraints)) {
       return skip(Describe(trans_rec) + " does not support path constraints");
     }
     if ((solver_rec.capabilities & kNeedsExactHessian) &&
@@ -165,9 +174,11 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
                   Describe(trans_rec) + " does not provide");
     }
 
-    auto transcription = Registry::Create<Transcription>(trans_rec, roles[1].overrides);
+    auto transcription =
+        Registry::Create<Transcription>(trans_rec, roles[1].overrides);
     auto solver = Registry::Create<Solver>(solver_rec, roles[2].overrides);
-    auto initializer = Registry::Create<Initializer>(init_rec, roles[3].overrides);
+    auto initializer =
+        Registry::Create<Initializer>(init_rec, roles[3].overrides);
 
     auto init_start = Clock::now();
     Trajectory guess;
@@ -188,10 +199,11 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
       return r;
     }
     r.nlp_dims = nlp->dims();
-    if (solver_rec.max_variables > 0 && r.nlp_dims.n > solver_rec.max_variables) {
-      return skip(fmt::format("{} accepts at most {} variables; this NLP has {}",
-                              Describe(solver_rec), solver_rec.max_variables,
-                              r.nlp_dims.n));
+    if (solver_rec.max_variables > 0 &&
+        r.nlp_dims.n > solver_rec.max_variables) {
+      return skip(fmt::format(
+          "{} accepts at most {} variables; this NLP has {}",
+          Describe(solver_rec), solver_rec.max_variables, r.nlp_dims.n));
     }
     r.timing.setup = Seconds(setup_start, Clock::now()) - r.timing.init;
 
@@ -216,12 +228,14 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     double f = NAN;
     if (nlp->EvalF(solved.z.data(), &f) == EvalStatus::kOk) r.objective = f;
     if (nlp->ToTrajectory(solved.z.data(), &r.trajectory) != EvalStatus::kOk) {
-      r.error = std::string("the transcription could not build the trajectory: ") +
-                nlp->last_error();
+      r.error =
+          std::string("the transcription could not build the trajectory: ") +
+          nlp->last_error();
       return r;
     }
     r.metrics = ComputeMetrics(*problem, r.trajectory, spec.metric_options);
-    if ((r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable) &&
+    if ((r.status == SolveStatus::kSolved ||
+         r.status == SolveStatus::kAcceptable) &&
         !r.metrics.feasible) {
       r.status_flag = "the solver reports " +
                       std::string(SolveStatusName(r.status)) +
@@ -268,31 +282,36 @@ nlohmann::json ToJson(const RunResult& r) {
   j["solve_time"] = r.timing.solve;
   j["callback_time"] = r.timing.callback;
   j["solver_time"] = r.timing.solver;
-  j["evaluations"] = {{"f", r.evaluations.f},       {"grad_f", r.evaluations.grad_f},
-                      {"g", r.evaluations.g},       {"jacobian", r.evaluations.jac},
+  j["evaluations"] = {{"f", r.evaluations.f},
+                      {"grad_f", r.evaluations.grad_f},
+                      {"g", r.evaluations.g},
+                      {"jacobian", r.evaluations.jac},
                       {"hessian", r.evaluations.hess}};
   j["nlp"] = {{"variables", r.nlp_dims.n},
               {"constraints", r.nlp_dims.m},
               {"jacobian_nonzeros", r.nlp_dims.nnz_jac},
               {"hessian_nonzeros", r.nlp_dims.nnz_hess}};
-  j["settings"] = {{"optimality_tolerance", r.spec.settings.optimality_tolerance},
-                   {"feasibility_tolerance", r.spec.settings.feasibility_tolerance},
-                   {"max_iterations", r.spec.settings.max_iterations},
-                   {"max_wall_time", r.spec.settings.max_wall_time},
-                   {"metric_feasibility_tolerance",
-                    r.spec.metric_options.feasibility_tolerance}};
+  j["settings"] = {
+      {"optimality_tolerance", r.spec.settings.optimality_tolerance},
+      {"feasibility_tolerance", r.spec.settings.feasibility_tolerance},
+      {"max_iterations", r.spec.settings.max_iterations},
+      {"max_wall_time", r.spec.settings.max_wall_time},
+      {"metric_feasibility_tolerance",
+       r.spec.metric_options.feasibility_tolerance}};
   j["options"] = r.options;
   nlohmann::json solver_settings = nlohmann::json::object();
   for (const auto& [k, v] : r.solver_settings) solver_settings[k] = v;
   j["solver_settings"] = solver_settings;
   nlohmann::json history = nlohmann::json::array();
   for (const IterationRecord& h : r.history) {
-    history.push_back({h.iteration, Num(h.objective), Num(h.primal_infeasibility),
-                       Num(h.dual_infeasibility), Num(h.mu), Num(h.primal_step),
-                       Num(h.dual_step)});
+    history.push_back({h.iteration, Num(h.objective),
+                       Num(h.primal_infeasibility), Num(h.dual_infeasibility),
+                       Num(h.mu), Num(h.primal_step), Num(h.dual_step)});
   }
-  j["history_columns"] = {"iteration", "objective", "primal_infeasibility",
-                          "dual_infeasibility", "mu", "primal_step", "dual_step"};
+  j["history_columns"] = {
+      "iteration",          "objective", "primal_infeasibility",
+      "dual_infeasibility", "mu",        "primal_step",
+      "dual_step"};
   j["history"] = history;
   j["plugins"] = r.plugins;
   j["provenance"] = Provenance();
@@ -311,7 +330,8 @@ std::string ToText(const RunResult& r) {
   s << fmt::format("  status             {} (native {}: {}){}\n",
                    SolveStatusName(r.status), r.native_code, r.native_message,
                    r.metrics.feasible ? ", feasible" : ", not feasible");
-  if (!r.status_flag.empty()) s << "  WARNING            " << r.status_flag << "\n";
+  if (!r.status_flag.empty())
+    s << "  WARNING            " << r.status_flag << "\n";
   if (!r.error.empty()) s << "  error              " << r.error << "\n";
   if (!m.error.empty()) s << "  metric error       " << m.error << "\n";
   s << fmt::format("  objective          {}\n", g(r.objective));
@@ -325,8 +345,8 @@ std::string ToText(const RunResult& r) {
   s << fmt::format("  violations         bounds {}, path {}, boundary {}\n",
                    g(m.bound_violation), g(m.path_violation),
                    g(m.boundary_violation));
-  s << fmt::format("  analytic errors    state {}, control {}\n", g(m.state_error),
-                   g(m.control_error));
+  s << fmt::format("  analytic errors    state {}, control {}\n",
+                   g(m.state_error), g(m.control_error));
   s << fmt::format("  iterations         {}\n", r.iterations);
   s << fmt::format(
       "  time [s]           setup {:.4f}, init {:.4f}, solve {:.4f} "

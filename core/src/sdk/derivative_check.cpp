@@ -81,8 +81,7 @@ DerivativeCheckReport CheckProblemDerivatives(
     const std::vector<double>& u, const std::vector<double>& mu, double w,
     const std::vector<double>& nu, const DerivativeCheckOptions& options) {
   const ProblemInfo& info = problem.info();
-  const int nx = info.nx(), nc = info.num_path,
-            nz = info.nz();
+  const int nx = info.nx(), nc = info.num_path, nz = info.nz();
   std::vector<double> z(x);
   z.insert(z.end(), u.begin(), u.end());
   z.push_back(t);
@@ -169,12 +168,13 @@ DerivativeCheckReport CheckProblemDerivatives(
         split(p, &xp, &up, &tp);
         std::vector<double> fv(nx), fj(nx * nz), g(nz), cv(nc), cj(nc * nz);
         double lv;
-        if (problem.Dynamics(tp, xp, up, fv.data(), fj.data()) != EvalStatus::kOk ||
+        if (problem.Dynamics(tp, xp, up, fv.data(), fj.data()) !=
+                EvalStatus::kOk ||
             problem.RunningCost(tp, xp, up, &lv, g.data()) != EvalStatus::kOk) {
           return false;
         }
-        if (nc > 0 && problem.PathConstraints(tp, xp, up, cv.data(), cj.data()) !=
-                          EvalStatus::kOk) {
+        if (nc > 0 && problem.PathConstraints(tp, xp, up, cv.data(),
+                                              cj.data()) != EvalStatus::kOk) {
           return false;
         }
         for (int j = 0; j < nz; ++j) {
@@ -208,17 +208,16 @@ DerivativeCheckReport CheckProblemDerivatives(
       "Phi Hessian", zt, nx + 1, th,
       [&](const std::vector<double>& p, double* out) {
         double v;
-        return problem.TerminalCost(p[nx], p.data(), &v, out) == EvalStatus::kOk;
+        return problem.TerminalCost(p[nx], p.data(), &v, out) ==
+               EvalStatus::kOk;
       },
       options));
   return report;
 }
 
-DerivativeCheckReport CheckNlpDerivatives(Nlp& nlp,
-                                          const std::vector<double>& z,
-                                          double obj_factor,
-                                          const std::vector<double>& lambda,
-                                          const DerivativeCheckOptions& options) {
+DerivativeCheckReport CheckNlpDerivatives(
+    Nlp& nlp, const std::vector<double>& z, double obj_factor,
+    const std::vector<double>& lambda, const DerivativeCheckOptions& options) {
   const NlpDims d = nlp.dims();
   DerivativeCheckReport report;
   auto fail = [&](const std::string& what) {
@@ -278,7 +277,8 @@ DerivativeCheckReport CheckNlpDerivatives(Nlp& nlp,
       return report;
     }
     hdense[static_cast<size_t>(hr[k]) * d.n + hc[k]] += hv[k];
-    if (hr[k] != hc[k]) hdense[static_cast<size_t>(hc[k]) * d.n + hr[k]] += hv[k];
+    if (hr[k] != hc[k])
+      hdense[static_cast<size_t>(hc[k]) * d.n + hr[k]] += hv[k];
   }
   std::vector<double> jv(d.nnz_jac);
   report.Merge(CompareJacobian(
@@ -289,7 +289,8 @@ DerivativeCheckReport CheckNlpDerivatives(Nlp& nlp,
           return false;
         }
         for (int j = 0; j < d.n; ++j) out[j] *= obj_factor;
-        for (int k = 0; k < d.nnz_jac; ++k) out[cols[k]] += lambda[rows[k]] * jv[k];
+        for (int k = 0; k < d.nnz_jac; ++k)
+          out[cols[k]] += lambda[rows[k]] * jv[k];
         return true;
       },
       options));

@@ -133,9 +133,10 @@ Options Options::Resolve(
         continue;
       }
       std::string known;
-      for (const OptionSpec& s : specs) known += (known.empty() ? "" : ", ") + s.name;
-      throw OptionError("unknown option '" + key + "' (known: " +
-                        (known.empty() ? "none" : known) + ")");
+      for (const OptionSpec& s : specs)
+        known += (known.empty() ? "" : ", ") + s.name;
+      throw OptionError("unknown option '" + key +
+                        "' (known: " + (known.empty() ? "none" : known) + ")");
     }
     std::string why = CheckOptionValue(*it, value);
     if (!why.empty()) throw OptionError(why);
@@ -146,7 +147,8 @@ Options Options::Resolve(
 
 const std::string& Options::Raw(const std::string& name) const {
   auto it = values_.find(name);
-  if (it == values_.end()) throw OptionError("undeclared option '" + name + "'");
+  if (it == values_.end())
+    throw OptionError("undeclared option '" + name + "'");
   return it->second;
 }
 
@@ -156,19 +158,22 @@ bool Options::Has(const std::string& name) const {
 
 bool Options::GetBool(const std::string& name) const {
   bool b = false;
-  if (!ParseBool(Raw(name), &b)) throw OptionError("option '" + name + "' is not a bool");
+  if (!ParseBool(Raw(name), &b))
+    throw OptionError("option '" + name + "' is not a bool");
   return b;
 }
 
 int Options::GetInt(const std::string& name) const {
   int i = 0;
-  if (!ParseInt(Raw(name), &i)) throw OptionError("option '" + name + "' is not an integer");
+  if (!ParseInt(Raw(name), &i))
+    throw OptionError("option '" + name + "' is not an integer");
   return i;
 }
 
 double Options::GetDouble(const std::string& name) const {
   double d = 0;
-  if (!ParseDouble(Raw(name), &d)) throw OptionError("option '" + name + "' is not a number");
+  if (!ParseDouble(Raw(name), &d))
+    throw OptionError("option '" + name + "' is not a number");
   return d;
 }
 

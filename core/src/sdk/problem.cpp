@@ -41,20 +41,26 @@ std::string ProblemInfo::Validate() const {
     }
     return "";
   };
-  for (auto [v, size, what] :
-       {std::tuple{&x_lower, n, "x_lower"}, {&x_upper, n, "x_upper"},
-        {&u_lower, m, "u_lower"}, {&u_upper, m, "u_upper"},
-        {&x0_lower, n, "x0_lower"}, {&x0_upper, n, "x0_upper"},
-        {&xf_lower, n, "xf_lower"}, {&xf_upper, n, "xf_upper"}}) {
+  for (auto [v, size, what] : {std::tuple{&x_lower, n, "x_lower"},
+                               {&x_upper, n, "x_upper"},
+                               {&u_lower, m, "u_lower"},
+                               {&u_upper, m, "u_upper"},
+                               {&x0_lower, n, "x0_lower"},
+                               {&x0_upper, n, "x0_upper"},
+                               {&xf_lower, n, "xf_lower"},
+                               {&xf_upper, n, "xf_upper"}}) {
     std::string e = check(*v, size, what);
     if (!e.empty()) return e;
   }
-  if (!state_units.empty() && state_units.size() != n) return "state_units size";
-  if (!control_units.empty() && control_units.size() != m) return "control_units size";
+  if (!state_units.empty() && state_units.size() != n)
+    return "state_units size";
+  if (!control_units.empty() && control_units.size() != m)
+    return "control_units size";
   if (free_final_time && !(final_time_min < final_time_max)) {
     return "free final time needs final_time_min < final_time_max";
   }
-  if (!(final_time > initial_time)) return "final_time must exceed initial_time";
+  if (!(final_time > initial_time))
+    return "final_time must exceed initial_time";
   if (!guess_times.empty()) {
     const size_t k = guess_times.size();
     if (k < 2 || guess_times.front() != 0.0 || guess_times.back() != 1.0) {

@@ -40,8 +40,10 @@ std::string Trajectory::Validate() const {
              std::to_string(i + 1);
     }
   }
-  if (x.size() != k * nx) return "x has " + std::to_string(x.size()) + " entries, expected K*nx";
-  if (u.size() != k * nu) return "u has " + std::to_string(u.size()) + " entries, expected K*nu";
+  if (x.size() != k * nx)
+    return "x has " + std::to_string(x.size()) + " entries, expected K*nx";
+  if (u.size() != k * nu)
+    return "u has " + std::to_string(u.size()) + " entries, expected K*nu";
   bool needs_xdot = state_interpolation != StateInterpolation::kLinear;
   if (needs_xdot && xdot.size() != k * nx) {
     return "the state interpolant needs xdot at every knot";
@@ -150,7 +152,8 @@ void Trajectory::Control(double time, double* out) const {
       const double l0 = 2 * (p - 0.5) * (p - 1);
       const double lm = -4 * p * (p - 1);
       const double l1 = 2 * p * (p - 0.5);
-      for (int j = 0; j < nu; ++j) out[j] = l0 * u0[j] + lm * um[j] + l1 * u1[j];
+      for (int j = 0; j < nu; ++j)
+        out[j] = l0 * u0[j] + lm * um[j] + l1 * u1[j];
       return;
     }
   }

@@ -9,11 +9,12 @@
 // Ipopt's own registry of options. Every value set is returned in
 // SolveResult::settings, so the run records exactly what Ipopt ran with
 // beyond its built-in defaults.
+#include <IpoptConfig.h>
+
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptCalculatedQuantities.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
-#include <IpoptConfig.h>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -38,7 +39,8 @@ double ToIpopt(double bound) {
 
 class Adapter final : public Ipopt::TNLP {
  public:
-  Adapter(Nlp& nlp, SolveResult* result) : nlp_(nlp), result_(result), dims_(nlp.dims()) {}
+  Adapter(Nlp& nlp, SolveResult* result)
+      : nlp_(nlp), result_(result), dims_(nlp.dims()) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h,
                     IndexStyleEnum& style) override {
@@ -102,7 +104,8 @@ class Adapter final : public Ipopt::TNLP {
                              Number, Number alpha_du, Number alpha_pr, Index,
                              const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
-    result_->history.push_back({iter, obj, inf_pr, inf_du, mu, alpha_pr, alpha_du});
+    result_->history.push_back(
+        {iter, obj, inf_pr, inf_du, mu, alpha_pr, alpha_du});
     result_->iterations = iter;
     // A fatal evaluation (an exception inside a plugin) stops the solve.
     return !fatal_;
@@ -110,7 +113,8 @@ class Adapter final : public Ipopt::TNLP {
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x,
                          const Number*, const Number*, Index, const Number*,
-                         const Number*, Number obj, const Ipopt::IpoptData* data,
+                         const Number*, Number obj,
+                         const Ipopt::IpoptData* data,
                          Ipopt::IpoptCalculatedQuantities*) override {
     result_->z.assign(x, x + n);
     result_->objective = obj;
@@ -170,25 +174,44 @@ SolveStatus MapStatus(Ipopt::ApplicationReturnStatus s) {
 std::string StatusText(Ipopt::ApplicationReturnStatus s) {
   using A = Ipopt::ApplicationReturnStatus;
   switch (s) {
-    case A::Solve_Succeeded: return "Solve_Succeeded";
-    case A::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case A::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case A::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case A::Diverging_Iterates: return "Diverging_Iterates";
-    case A::User_Requested_Stop: return "User_Requested_Stop";
-    case A::Feasible_Point_Found: return "Feasible_Point_Found";
-    case A::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case A::Restoration_Failed: return "Restoration_Failed";
-    case A::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case A::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case A::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case A::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case A::Invalid_Option: return "Invalid_Option";
-    case A::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case A::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case A::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case A::Insufficient_Memory: return "Insufficient_Memory";
-    case A::Internal_Error: return "Internal_Error";
+    case A::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case A::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case A::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case A::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case A::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case A::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case A::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case A::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case A::Restoration_Failed:
+      return "Restoration_Failed";
+    case A::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case A::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    case A::Not_Enough_Degrees_Of_Freedom:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case A::Invalid_Problem_Definition:
+      return "Invalid_Problem_Definition";
+    case A::Invalid_Option:
+      return "Invalid_Option";
+    case A::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    case A::Unrecoverable_Exception:
+      return "Unrecoverable_Exception";
+    case A::NonIpopt_Exception_Thrown:
+      return "NonIpopt_Exception_Thrown";
+    case A::Insufficient_Memory:
+      return "Insufficient_Memory";
+    case A::Internal_Error:
+      return "Internal_Error";
   }
   return "unknown";
 }
@@ -202,9 +225,11 @@ Ipopt::SmartPtr<Ipopt::IpoptApplication> NewApplication() {
 }
 
 // Checks an Ipopt option against Ipopt's own registry: name, type, range.
-std::string ValidateIpoptOption(const std::string& key, const std::string& value) {
+std::string ValidateIpoptOption(const std::string& key,
+                                const std::string& value) {
   auto app = NewApplication();
-  Ipopt::SmartPtr<const Ipopt::RegisteredOption> opt = app->RegOptions()->GetOption(key);
+  Ipopt::SmartPtr<const Ipopt::RegisteredOption> opt =
+      app->RegOptions()->GetOption(key);
   if (!Ipopt::IsValid(opt)) return "unknown Ipopt option '" + key + "'";
   const char* s = value.c_str();
   char* end = nullptr;
@@ -216,7 +241,8 @@ std::string ValidateIpoptOption(const std::string& key, const std::string& value
                "': expected a number";
       }
       if (!opt->IsValidNumberSetting(v)) {
-        return "value " + value + " out of range for Ipopt option '" + key + "'";
+        return "value " + value + " out of range for Ipopt option '" + key +
+               "'";
       }
       return "";
     }
@@ -227,7 +253,8 @@ std::string ValidateIpoptOption(const std::string& key, const std::string& value
                "': expected an integer";
       }
       if (!opt->IsValidIntegerSetting(static_cast<Index>(v))) {
-        return "value " + value + " out of range for Ipopt option '" + key + "'";
+        return "value " + value + " out of range for Ipopt option '" + key +
+               "'";
       }
       return "";
     }
@@ -248,16 +275,27 @@ class IpoptSolver final : public SolverBase {
     m.name = "ipopt";
     m.version = "1.0";
     m.backend_version = std::string("Ipopt ") + IPOPT_VERSION + ", MUMPS";
-    m.description = "interior-point NLP solver (COIN-OR Ipopt), sparse, exact or "
-                    "limited-memory Hessian";
-    m.capabilities = kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
+    m.description =
+        "interior-point NLP solver (COIN-OR Ipopt), sparse, exact or "
+        "limited-memory Hessian";
+    m.capabilities =
+        kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
     m.options = {
-        {"print_level", OptionType::kInt, "0", "Ipopt's output verbosity (0-12)", {}},
-        {"hessian_approximation", OptionType::kString, "exact",
+        {"print_level",
+         OptionType::kInt,
+         "0",
+         "Ipopt's output verbosity (0-12)",
+         {}},
+        {"hessian_approximation",
+         OptionType::kString,
+         "exact",
          "exact (the NLP's Hessian) or limited-memory (L-BFGS)",
          {"exact", "limited-memory"}},
-        {"linear_solver", OptionType::kString, "mumps",
-         "sparse symmetric indefinite solver (Debian's Ipopt has MUMPS)", {}},
+        {"linear_solver",
+         OptionType::kString,
+         "mumps",
+         "sparse symmetric indefinite solver (Debian's Ipopt has MUMPS)",
+         {}},
     };
     m.validate_extra_option = &ValidateIpoptOption;
     return m;
@@ -266,7 +304,8 @@ class IpoptSolver final : public SolverBase {
   explicit IpoptSolver(const Options& options) : options_(options) {}
 
  protected:
-  void DoSolve(Nlp& nlp, const SolveSettings& settings, SolveResult* result) override {
+  void DoSolve(Nlp& nlp, const SolveSettings& settings,
+               SolveResult* result) override {
     auto app = NewApplication();
     auto& settings_out = result->settings;
     auto set = [&](const std::string& key, const std::string& value) {
@@ -275,7 +314,8 @@ class IpoptSolver final : public SolverBase {
       auto opt = app->RegOptions()->GetOption(key);
       bool ok = false;
       if (opt->Type() == Ipopt::OT_Number) {
-        ok = app->Options()->SetNumericValue(key, std::strtod(value.c_str(), nullptr));
+        ok = app->Options()->SetNumericValue(
+            key, std::strtod(value.c_str(), nullptr));
       } else if (opt->Type() == Ipopt::OT_Integer) {
         ok = app->Options()->SetIntegerValue(key, std::atoi(value.c_str()));
       } else {
@@ -303,7 +343,8 @@ class IpoptSolver final : public SolverBase {
       set("max_cpu_time", num(settings.max_wall_time));
     }
     for (const auto& [k, v] : options_.values()) set(k, v);
-    if (!nlp.has_hessian() && options_.GetString("hessian_approximation") == "exact") {
+    if (!nlp.has_hessian() &&
+        options_.GetString("hessian_approximation") == "exact") {
       set("hessian_approximation", "limited-memory");
     }
     for (const auto& [k, v] : options_.extras()) set(k, v);
@@ -312,23 +353,27 @@ class IpoptSolver final : public SolverBase {
     if (status != Ipopt::Solve_Succeeded) {
       result->status = SolveStatus::kError;
       result->native_code = static_cast<int>(status);
-      result->native_message = "Ipopt failed to initialize: " + StatusText(status);
+      result->native_message =
+          "Ipopt failed to initialize: " + StatusText(status);
       return;
     }
     Ipopt::SmartPtr<Adapter> adapter = new Adapter(nlp, result);
-    status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+    status =
+        app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
     result->native_code = static_cast<int>(status);
     result->native_message = StatusText(status);
     result->status = MapStatus(status);
     if (adapter->fatal()) {
       result->status = SolveStatus::kError;
       result->native_message += ": " + adapter->eval_message();
-    } else if (adapter->had_eval_error() && result->status != SolveStatus::kSolved &&
+    } else if (adapter->had_eval_error() &&
+               result->status != SolveStatus::kSolved &&
                result->status != SolveStatus::kAcceptable &&
                result->status != SolveStatus::kIterationLimit &&
                result->status != SolveStatus::kTimeLimit) {
       result->status = SolveStatus::kEvalError;
-      result->native_message += ": last evaluation error: " + adapter->eval_message();
+      result->native_message +=
+          ": last evaluation error: " + adapter->eval_message();
     }
   }
 

@@ -40,7 +40,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
     nz_ = w_ + 1;
     N_ = grid.intervals();
     P_ = 2 * N_ + 1;
-    const std::vector<double> knots = grid.Times(info_.initial_time, info_.final_time);
+    const std::vector<double> knots =
+        grid.Times(info_.initial_time, info_.final_time);
     t_.resize(P_);
     h_.resize(N_);
     for (int k = 0; k < N_; ++k) {
@@ -80,7 +81,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
 
   NlpDims dims() const noexcept override { return dims_; }
 
-  void Bounds(double* zl, double* zu, double* gl, double* gu) const noexcept override {
+  void Bounds(double* zl, double* zu, double* gl,
+              double* gu) const noexcept override {
     for (int p = 0; p < P_; ++p) {
       for (int i = 0; i < nx_; ++i) {
         double lo = info_.x_lower[i], hi = info_.x_upper[i];
@@ -169,7 +171,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
       sum += quad_[p] * l;
     }
     double phi;
-    EvalStatus s = problem_.TerminalCost(t_[P_ - 1], X(z, P_ - 1), &phi, nullptr);
+    EvalStatus s =
+        problem_.TerminalCost(t_[P_ - 1], X(z, P_ - 1), &phi, nullptr);
     if (s != EvalStatus::kOk) return Fail(s);
     *f = sum + phi;
     return EvalStatus::kOk;
@@ -178,7 +181,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
   EvalStatus EvalGradF(const double* z, double* g) noexcept override {
     for (int p = 0; p < P_; ++p) {
       double l;
-      EvalStatus s = problem_.RunningCost(t_[p], X(z, p), U(z, p), &l, grad_.data());
+      EvalStatus s =
+          problem_.RunningCost(t_[p], X(z, p), U(z, p), &l, grad_.data());
       if (s != EvalStatus::kOk) return Fail(s);
       for (int j = 0; j < w_; ++j) g[p * w_ + j] = quad_[p] * grad_[j];
     }
@@ -199,13 +203,15 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
       double* d = g + 2 * k * nx_;
       double* m = d + nx_;
       for (int i = 0; i < nx_; ++i) {
-        d[i] = X(z, b)[i] - X(z, a)[i] - h / 6 * (F(a)[i] + 4 * F(c)[i] + F(b)[i]);
+        d[i] =
+            X(z, b)[i] - X(z, a)[i] - h / 6 * (F(a)[i] + 4 * F(c)[i] + F(b)[i]);
         m[i] = X(z, c)[i] - 0.5 * (X(z, a)[i] + X(z, b)[i]) -
                h / 8 * (F(a)[i] - F(b)[i]);
       }
     }
     for (int p = 0; p < P_ && nc_ > 0; ++p) {
-      s = problem_.PathConstraints(t_[p], X(z, p), U(z, p), g + PathRow(p), nullptr);
+      s = problem_.PathConstraints(t_[p], X(z, p), U(z, p), g + PathRow(p),
+                                   nullptr);
       if (s != EvalStatus::kOk) return Fail(s);
     }
     return EvalStatus::kOk;
@@ -263,10 +269,9 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
     }
     int e = 0;
     for (int p = 0; p < P_; ++p) {
-      EvalStatus s = problem_.PointHessian(t_[p], X(z, p), U(z, p), &mu_[p * nx_],
-                                           sigma * quad_[p],
-                                           nc_ > 0 ? lambda + PathRow(p) : nullptr,
-                                           hess_.data());
+      EvalStatus s = problem_.PointHessian(
+          t_[p], X(z, p), U(z, p), &mu_[p * nx_], sigma * quad_[p],
+          nc_ > 0 ? lambda + PathRow(p) : nullptr, hess_.data());
       if (s != EvalStatus::kOk) return Fail(s);
       if (p == P_ - 1) {
         s = problem_.TerminalHessian(t_[p], X(z, p), sigma, thess_.data());
@@ -286,7 +291,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
 
   const char* last_error() const noexcept override { return error_.c_str(); }
 
-  EvalStatus ToTrajectory(const double* z, Trajectory* out) const noexcept override {
+  EvalStatus ToTrajectory(const double* z,
+                          Trajectory* out) const noexcept override {
     try {
       Trajectory& tr = *out;
       tr = Trajectory{};
@@ -304,8 +310,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
         tr.t[k] = t_[p];
         std::copy(X(z, p), X(z, p) + nx_, &tr.x[k * nx_]);
         std::copy(U(z, p), U(z, p) + nu_, &tr.u[k * nu_]);
-        EvalStatus s = problem_.Dynamics(t_[p], X(z, p), U(z, p), &tr.xdot[k * nx_],
-                                         nullptr);
+        EvalStatus s = problem_.Dynamics(t_[p], X(z, p), U(z, p),
+                                         &tr.xdot[k * nx_], nullptr);
         if (s != EvalStatus::kOk) {
           error_ = problem_.last_error();
           return s;
@@ -331,8 +337,9 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
   // f (and df/dz) at every point into the workspace.
   EvalStatus EvalDynamics(const double* z, bool jacobian) {
     for (int p = 0; p < P_; ++p) {
-      EvalStatus s = problem_.Dynamics(t_[p], X(z, p), U(z, p), &f_[p * nx_],
-                                       jacobian ? &fjac_[p * nx_ * nz_] : nullptr);
+      EvalStatus s =
+          problem_.Dynamics(t_[p], X(z, p), U(z, p), &f_[p * nx_],
+                            jacobian ? &fjac_[p * nx_ * nz_] : nullptr);
       if (s != EvalStatus::kOk) return Fail(s);
     }
     return EvalStatus::kOk;
@@ -349,7 +356,8 @@ class HermiteSimpsonNlp final : public TranscribedNlp {
   NlpDims dims_;
   std::vector<double> t_, h_, quad_, z0_;
   // Workspace.
-  std::vector<double> f_, fjac_, grad_, cjac_, hess_, thess_, tgrad_, mu_, nu_w_;
+  std::vector<double> f_, fjac_, grad_, cjac_, hess_, thess_, tgrad_, mu_,
+      nu_w_;
   mutable std::string error_;
 };
 
@@ -362,20 +370,22 @@ class HermiteSimpson final : public TranscriptionBase {
     m.description =
         "Hermite-Simpson collocation, separated form (Kelly 2017 s.4.2); "
         "cubic Hermite state, quadratic control; exact sparse Hessian";
-    m.capabilities = kSupportsPathConstraints | kSupportsBounds | kProvidesHessian;
+    m.capabilities =
+        kSupportsPathConstraints | kSupportsBounds | kProvidesHessian;
     return m;
   }
   explicit HermiteSimpson(const Options&) {}
 
  protected:
-  std::unique_ptr<TranscribedNlp> DoTranscribe(const Problem& problem,
-                                               const Grid& grid,
-                                               const Trajectory& guess) override {
+  std::unique_ptr<TranscribedNlp> DoTranscribe(
+      const Problem& problem, const Grid& grid,
+      const Trajectory& guess) override {
     std::string bad = grid.Validate();
     if (bad.empty()) bad = guess.Validate();
     if (!bad.empty()) throw std::invalid_argument(bad);
     if (problem.info().free_final_time) {
-      throw std::invalid_argument("hermite-simpson: free final time is not supported yet");
+      throw std::invalid_argument(
+          "hermite-simpson: free final time is not supported yet");
     }
     return std::make_unique<HermiteSimpsonNlp>(problem, grid, guess);
   }
