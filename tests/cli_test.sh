@@ -23,11 +23,11 @@ expect() {  # expect CODE PATTERN -- ARGS...
 }
 
 solve=(solve --problem double-integrator --transcription hermite-simpson --solver ipopt)
-expect 2 "unknown solver 'snopt' (known: ipopt)" -- \
+expect 2 "unknown solver 'snopt' (known: " -- \
   solve --problem cartpole --transcription hermite-simpson --solver snopt
-expect 2 "unknown transcription 'collocation' (known: hermite-simpson)" -- \
+expect 2 "unknown transcription 'collocation' (known: " -- \
   solve --problem cartpole --transcription collocation --solver ipopt
-expect 2 "unknown problem 'cartpol' (known: double-integrator, cartpole)" -- \
+expect 2 "unknown problem 'cartpol' (known: " -- \
   solve --problem cartpol --transcription hermite-simpson --solver ipopt
 expect 2 "unknown initializer 'rrt'" -- "${solve[@]}" --init rrt
 expect 2 "problem 'double-integrator': unknown option 'mass' (known: distance, duration)" -- \

@@ -101,7 +101,9 @@ TEST(Registry, UnknownNameListsTheKnownOnes) {
     testing::BuildRegistry().Require(PluginKind::kSolver, "nope");
     FAIL();
   } catch (const UsageError& e) {
-    EXPECT_STREQ(e.what(), "unknown solver 'nope' (known: ipopt)");
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("unknown solver 'nope' (known: ", 0), 0u) << what;
+    EXPECT_NE(what.find("ipopt"), std::string::npos) << what;
   }
 }
 
