@@ -8,14 +8,11 @@
 
 namespace trajbench::testing {
 
-// The plugins of this build (build/lib/trajbench/plugins), loaded once.
+// Every plugin of this build (build/lib/trajbench/plugins), loaded once.
 inline const host::Registry& BuildRegistry() {
   static const host::Registry* registry = [] {
     auto* r = new host::Registry;
-    r->LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_problems.so");
-    r->LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_hermite_simpson.so");
-    r->LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_ipopt.so");
-    r->LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_linear.so");
+    r->LoadDirectory(TRAJBENCH_PLUGIN_DIR);
     for (const auto& f : r->failures()) {
       ADD_FAILURE() << f.path << ": " << f.reason;
     }

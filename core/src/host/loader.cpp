@@ -71,27 +71,29 @@ std::vector<std::string> Registry::SearchPath(
 }
 
 void Registry::LoadAll(const std::vector<std::string>& plugin_dirs) {
-  namespace fs = std::filesystem;
   for (const std::string& dir : SearchPath(plugin_dirs)) {
     searched_.push_back(dir);
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) {
-      // Only a directory the user named is worth a failure line.
-      if (std::find(plugin_dirs.begin(), plugin_dirs.end(), dir) !=
-          plugin_dirs.end()) {
-        failures_.push_back({dir, "not a directory"});
-      }
-      continue;
-    }
-    std::vector<std::string> files;
-    for (const auto& e : fs::directory_iterator(dir, ec)) {
-      if (e.path().extension() == ".so") files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
-    for (const std::string& f : files) {
-      LoadLibrary(fs::weakly_canonical(f, ec).string());
+    // Only a missing directory that the user named is worth a failure line.
+    if (!LoadDirectory(dir) && std::find(plugin_dirs.begin(), plugin_dirs.end(),
+                                         dir) != plugin_dirs.end()) {
+      failures_.push_back({dir, "not a directory"});
     }
   }
+}
+
+bool Registry::LoadDirectory(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return false;
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.path().extension() == ".so") {
+      files.push_back(fs::weakly_canonical(e.path(), ec).string());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  for (const std::string& f : files) LoadLibrary(f);
+  return true;
 }
 
 void Registry::LoadLibrary(const std::string& path) {

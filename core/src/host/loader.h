@@ -76,6 +76,9 @@ class Registry {
 
   // Loads every *.so in every directory of SearchPath(plugin_dirs).
   void LoadAll(const std::vector<std::string>& plugin_dirs);
+  // Loads every *.so in one directory, in name order. Returns false (and
+  // records nothing) if it is not a directory.
+  bool LoadDirectory(const std::string& dir);
   // Loads one library; failures are recorded, never thrown.
   void LoadLibrary(const std::string& path);
 
