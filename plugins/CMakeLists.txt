@@ -1,3 +1,7 @@
 add_subdirectory(transcriptions/hermite_simpson)
 add_subdirectory(solvers/ipopt)
+add_subdirectory(solvers/common)
+add_subdirectory(solvers/gradient_descent)
+add_subdirectory(solvers/newton)
+add_subdirectory(solvers/nlopt)
 add_subdirectory(initializers/linear)

@@ -1,0 +1,155 @@
+// The lecture's gradient descent as a trajbench solver: the gradient of the
+// objective, a step by backtracking (Armijo) line search (Nocedal and
+// Wright, Numerical Optimization, 2nd ed., Algorithm 3.1), until the
+// gradient vanishes. On an unconstrained NLP (single shooting) this is
+// exactly the lecture's loop. Bounds are kept by projection (the step is
+// taken along the projection arc, Bertsekas 1976); general constraints go
+// through the augmented Lagrangian outer loop of
+// plugins/solvers/common/augmented_lagrangian.h, so that they hold to
+// SolveSettings::feasibility_tolerance.
+#include <algorithm>
+
+#include "augmented_lagrangian.h"
+#include "trajbench/plugin.h"
+
+namespace trajbench {
+namespace {
+
+class Descent final : public al::InnerSolver {
+ public:
+  Descent(double c1, double beta, double initial_step, double step_growth)
+      : c1_(c1), beta_(beta), step_growth_(step_growth), alpha_(initial_step) {}
+
+  al::InnerResult Minimize(al::Subproblem& phi_fn, Eigen::VectorXd* z,
+                           double omega, int max_iterations,
+                           const al::Deadline& deadline) override {
+    al::InnerResult r;
+    const int n = phi_fn.n();
+    grad_.resize(n);
+    trial_.resize(n);
+    double phi = 0.0;
+    EvalStatus s = phi_fn.Gradient(z->data(), &phi, grad_.data());
+    if (s != EvalStatus::kOk) {
+      r.stop = s == EvalStatus::kFatal ? al::InnerStop::kFatal
+                                       : al::InnerStop::kEvalError;
+      r.message = phi_fn.error();
+      return r;
+    }
+    for (;;) {
+      if (al::ProjectedGradientNorm(*z, grad_, phi_fn.lower(),
+                                    phi_fn.upper()) <= omega) {
+        r.stop = al::InnerStop::kConverged;
+        return r;
+      }
+      if (r.iterations >= max_iterations) {
+        r.stop = al::InnerStop::kIterationLimit;
+        return r;
+      }
+      if (deadline.Passed()) {
+        r.stop = al::InnerStop::kTimeLimit;
+        return r;
+      }
+      // p = -grad phi: steepest descent.
+      al::LineSearchResult ls =
+          al::ProjectedArmijo(phi_fn, -grad_, grad_, alpha_ * step_growth_,
+                              c1_, beta_, z, &phi, &trial_);
+      if (ls.stop != al::InnerStop::kConverged) {
+        r.stop = ls.stop;
+        r.message = phi_fn.error();
+        return r;
+      }
+      alpha_ = ls.alpha;
+      ++r.iterations;
+      s = phi_fn.Gradient(z->data(), &phi, grad_.data());
+      if (s != EvalStatus::kOk) {
+        r.stop = s == EvalStatus::kFatal ? al::InnerStop::kFatal
+                                         : al::InnerStop::kEvalError;
+        r.message = phi_fn.error();
+        return r;
+      }
+    }
+  }
+
+ private:
+  double c1_, beta_, step_growth_;
+  // The last accepted step; the next search starts at step_growth times it.
+  double alpha_;
+  Eigen::VectorXd grad_, trial_;
+};
+
+class GradientDescent final : public SolverBase {
+ public:
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "gradient-descent";
+    m.version = "1.0";
+    m.description =
+        "steepest descent with Armijo backtracking; bounds by projection, "
+        "constraints by an augmented Lagrangian (method of multipliers)";
+    m.capabilities =
+        kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
+    m.options = al::Options::Specs(100000);
+    m.options.push_back({"armijo_c1",
+                         OptionType::kDouble,
+                         "1e-4",
+                         "c1 of the sufficient-decrease condition (N&W 3.4)",
+                         {}});
+    m.options.push_back({"backtracking_factor",
+                         OptionType::kDouble,
+                         "0.5",
+                         "the step is multiplied by this until it decreases "
+                         "enough",
+                         {}});
+    m.options.push_back({"initial_step",
+                         OptionType::kDouble,
+                         "1",
+                         "the first line search's trial step",
+                         {}});
+    m.options.push_back({"step_growth",
+                         OptionType::kDouble,
+                         "2",
+                         "each later search starts at this times the last "
+                         "accepted step (1: never grow)",
+                         {}});
+    return m;
+  }
+
+  explicit GradientDescent(const Options& options)
+      : options_(options), al_(al::Options::From(options)) {
+    const double c1 = options.GetDouble("armijo_c1");
+    const double beta = options.GetDouble("backtracking_factor");
+    if (!(c1 > 0 && c1 < 1)) throw OptionError("armijo_c1 must be in (0, 1)");
+    if (!(beta > 0 && beta < 1)) {
+      throw OptionError("backtracking_factor must be in (0, 1)");
+    }
+    if (!(options.GetDouble("initial_step") > 0)) {
+      throw OptionError("initial_step must be positive");
+    }
+    if (!(options.GetDouble("step_growth") >= 1)) {
+      throw OptionError("step_growth must be at least 1");
+    }
+  }
+
+ protected:
+  void DoSolve(Nlp& nlp, const SolveSettings& settings,
+               SolveResult* result) override {
+    for (const auto& [k, v] : options_.values()) {
+      result->settings.emplace_back(k, v);
+    }
+    Descent descent(options_.GetDouble("armijo_c1"),
+                    options_.GetDouble("backtracking_factor"),
+                    options_.GetDouble("initial_step") /
+                        options_.GetDouble("step_growth"),
+                    options_.GetDouble("step_growth"));
+    al::Solve(nlp, settings, al_, descent, result);
+  }
+
+ private:
+  Options options_;
+  al::Options al_;
+};
+
+}  // namespace
+}  // namespace trajbench
+
+TRAJBENCH_PLUGIN(trajbench::GradientDescent);
