@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace trajbench::al {
 namespace {
@@ -48,6 +49,7 @@ Subproblem::Subproblem(Nlp& nlp) : nlp_(nlp), dims_(nlp.dims()) {
   jac_values_.setZero(dims_.nnz_jac);
   g_.setZero(m);
   grad_f_.setZero(n);
+  scratch_.setZero(n);
   lambda_.setZero(m);
   mu_.setZero(m);
   zero_m_.setZero(m);
@@ -146,8 +148,8 @@ EvalStatus Subproblem::Value(const double* z, double* phi) {
     value += 0.5 * rho_ * d * d - lambda_[i] * lambda_[i] / (2 * rho_);
   }
   if (!std::isfinite(value)) {
-    error_ = "the augmented Lagrangian is not finite (f = " +
-             FormatDouble(f_) + ")";
+    error_ =
+        "the augmented Lagrangian is not finite (f = " + FormatDouble(f_) + ")";
     return EvalStatus::kEvalError;
   }
   *phi = value;
@@ -180,11 +182,11 @@ EvalStatus Subproblem::Hessian(const double* z, bool constraint_curvature,
   double* values = h->valuePtr();
   std::fill(values, values + h->nonZeros(), 0.0);
   if (nlp_.has_hessian()) {
-    EvalStatus s = Check(
-        nlp_.EvalHessian(z, 1.0,
-                         constraint_curvature ? mu_.data() : zero_m_.data(),
-                         hess_values_.data()),
-        "Hessian");
+    EvalStatus s =
+        Check(nlp_.EvalHessian(
+                  z, 1.0, constraint_curvature ? mu_.data() : zero_m_.data(),
+                  hess_values_.data()),
+              "Hessian");
     if (s != EvalStatus::kOk) return s;
     for (size_t k = 0; k < hess_slot_.size(); ++k) {
       values[hess_slot_[k]] += hess_values_[k];
@@ -330,7 +332,25 @@ LineSearchResult ProjectedArmijo(Subproblem& phi_fn, const Eigen::VectorXd& p,
       ++r.eval_errors;
       continue;
     }
-    if (value <= *phi + c1 * decrease) {
+    bool accept = value <= *phi + c1 * decrease;
+    if (!accept &&
+        std::abs(value - *phi) <= 1e3 * std::numeric_limits<double>::epsilon() *
+                                      std::max(1.0, std::abs(*phi))) {
+      double unused = 0.0;
+      Eigen::VectorXd& g_t = phi_fn.scratch();
+      s = phi_fn.Gradient(trial->data(), &unused, g_t.data());
+      if (s == EvalStatus::kFatal) {
+        r.stop = InnerStop::kFatal;
+        return r;
+      }
+      // Hager and Zhang's approximate Wolfe conditions along the step s:
+      // sigma g^T s <= g_t^T s <= (2 delta - 1) g^T s, delta = 0.1,
+      // sigma = 0.9 (their defaults); g^T s = decrease < 0.
+      const double slope_t = g_t.dot(*trial - *z);
+      accept = s == EvalStatus::kOk && decrease < 0 &&
+               slope_t >= 0.9 * decrease && slope_t <= -0.8 * decrease;
+    }
+    if (accept) {
       z->swap(*trial);
       *phi = value;
       r.alpha = alpha;
@@ -379,9 +399,8 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
 
   for (int outer = 0;; ++outer) {
     sp.SetMultipliers(lambda, rho);
-    const int budget =
-        std::max(0, std::min(options.max_inner_iterations,
-                             settings.max_iterations - total));
+    const int budget = std::max(0, std::min(options.max_inner_iterations,
+                                            settings.max_iterations - total));
     const double omega_k = m == 0 ? opt_tol : std::max(omega, opt_tol);
     InnerResult ir = inner.Minimize(sp, &z, omega_k, budget, deadline);
     total += ir.iterations;
@@ -392,9 +411,9 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
     double phi = 0.0;
     EvalStatus s = sp.Gradient(z.data(), &phi, grad.data());
     if (s != EvalStatus::kOk) {
-      finish_status(s == EvalStatus::kFatal ? Outcome::kFatal
-                                            : Outcome::kEvalError,
-                    sp.error());
+      finish_status(
+          s == EvalStatus::kFatal ? Outcome::kFatal : Outcome::kEvalError,
+          sp.error());
       break;
     }
     f = sp.objective();
@@ -408,9 +427,9 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
 
     if (residual <= feas_tol && dual <= opt_tol) {
       lambda = mu;
-      finish_status(Outcome::kConverged,
-                    "converged after " + std::to_string(outer + 1) +
-                        " outer iterations");
+      finish_status(
+          Outcome::kConverged,
+          "converged after " + std::to_string(outer + 1) + " outer iterations");
       break;
     }
     if (ir.stop == InnerStop::kEvalError) {

@@ -102,6 +102,8 @@ class Subproblem {
   double objective() const { return f_; }
 
   const std::string& error() const { return error_; }
+  // A gradient-sized buffer for the line search.
+  Eigen::VectorXd& scratch() { return scratch_; }
 
  private:
   EvalStatus Check(EvalStatus s, const char* what);
@@ -113,7 +115,7 @@ class Subproblem {
   bool has_bounds_ = false;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
   Eigen::VectorXd jac_values_, hess_values_;
-  Eigen::VectorXd g_, grad_f_, lambda_, mu_, zero_m_;
+  Eigen::VectorXd g_, grad_f_, lambda_, mu_, zero_m_, scratch_;
   std::vector<char> active_;
   double rho_ = 1.0;
   double f_ = 0.0;
@@ -193,7 +195,13 @@ double ProjectedGradientNorm(const Eigen::VectorXd& z,
 //   phi(z(alpha)) <= phi(z) + c1 grad^T (z(alpha) - z)
 // (N&W (3.4) along the arc). A trial point where phi cannot be evaluated is
 // rejected like one without enough decrease: the step is cut, as Ipopt cuts
-// it. On success *z, *phi hold the new point.
+// it. Near a minimizer the decrease c1 grad^T step falls below the roundoff
+// of phi itself and the test can never pass; so a trial whose phi is within
+// roundoff of phi(z) (|phi_t - phi| <= 1e3 eps max(1, |phi|)) is judged by
+// its slope instead, with the approximate Wolfe conditions of Hager and
+// Zhang (SIAM J. Optim. 16, 2005, section 4): sigma g^T s <= g_t^T s <=
+// (2 delta - 1) g^T s, s = z(alpha) - z, delta = 0.1, sigma = 0.9.
+// On success *z, *phi hold the new point.
 struct LineSearchResult {
   InnerStop stop = InnerStop::kConverged;  // kConverged = a step was taken.
   double alpha = 0.0;

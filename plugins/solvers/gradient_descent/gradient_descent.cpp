@@ -36,8 +36,9 @@ class Descent final : public al::InnerSolver {
       return r;
     }
     for (;;) {
-      if (al::ProjectedGradientNorm(*z, grad_, phi_fn.lower(),
-                                    phi_fn.upper()) <= omega) {
+      const double pg =
+          al::ProjectedGradientNorm(*z, grad_, phi_fn.lower(), phi_fn.upper());
+      if (pg <= omega) {
         r.stop = al::InnerStop::kConverged;
         return r;
       }
@@ -51,8 +52,8 @@ class Descent final : public al::InnerSolver {
       }
       // p = -grad phi: steepest descent.
       al::LineSearchResult ls =
-          al::ProjectedArmijo(phi_fn, -grad_, grad_, alpha_ * step_growth_,
-                              c1_, beta_, z, &phi, &trial_);
+          al::ProjectedArmijo(phi_fn, -grad_, grad_, alpha_ * step_growth_, c1_,
+                              beta_, z, &phi, &trial_);
       if (ls.stop != al::InnerStop::kConverged) {
         r.stop = ls.stop;
         r.message = phi_fn.error();
@@ -136,11 +137,11 @@ class GradientDescent final : public SolverBase {
     for (const auto& [k, v] : options_.values()) {
       result->settings.emplace_back(k, v);
     }
-    Descent descent(options_.GetDouble("armijo_c1"),
-                    options_.GetDouble("backtracking_factor"),
-                    options_.GetDouble("initial_step") /
-                        options_.GetDouble("step_growth"),
-                    options_.GetDouble("step_growth"));
+    Descent descent(
+        options_.GetDouble("armijo_c1"),
+        options_.GetDouble("backtracking_factor"),
+        options_.GetDouble("initial_step") / options_.GetDouble("step_growth"),
+        options_.GetDouble("step_growth"));
     al::Solve(nlp, settings, al_, descent, result);
   }
 

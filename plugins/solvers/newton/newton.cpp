@@ -136,8 +136,8 @@ class NewtonInner final : public al::InnerSolver {
     bool ok = try_delta(0.0);
     double delta = 0.0;
     if (!ok) {
-      delta = delta_last_ == 0 ? delta_init_
-                               : std::max(1e-20, delta_last_ / 3.0);
+      delta =
+          delta_last_ == 0 ? delta_init_ : std::max(1e-20, delta_last_ / 3.0);
       while (!(ok = try_delta(delta)) && delta < 1e20) {
         delta *= delta_last_ == 0 ? 100.0 : 8.0;
       }
@@ -166,8 +166,7 @@ class Newton final : public SolverBase {
     m.version = "1.0";
     m.backend_version = "Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
                         std::to_string(EIGEN_MAJOR_VERSION) + "." +
-                        std::to_string(EIGEN_MINOR_VERSION) +
-                        " SimplicialLDLT";
+                        std::to_string(EIGEN_MINOR_VERSION) + " SimplicialLDLT";
     m.description =
         "Newton's method with Armijo line search and a regularized exact "
         "(or Gauss-Newton) Hessian; bounds by projected Newton, "

@@ -34,6 +34,7 @@
 // as pagmo2 does at its NLopt boundary.
 #include <nlopt.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -72,9 +73,9 @@ std::string Version() {
 struct Support {
   bool equality = false;
   bool inequality = false;
-  bool needs_local = false;   // AUGLAG, MLSL: a subsidiary optimizer.
-  bool global = false;        // Needs finite bounds on every variable.
-  bool derivatives = false;   // Uses gradients (LD_, GD_).
+  bool needs_local = false;  // AUGLAG, MLSL: a subsidiary optimizer.
+  bool global = false;       // Needs finite bounds on every variable.
+  bool derivatives = false;  // Uses gradients (LD_, GD_).
 };
 
 Support SupportOf(const std::string& name) {
@@ -85,9 +86,9 @@ Support SupportOf(const std::string& name) {
     }
     return false;
   };
-  s.equality = is({"LD_SLSQP", "LN_COBYLA", "LD_AUGLAG", "LN_AUGLAG",
-                   "LD_AUGLAG_EQ", "LN_AUGLAG_EQ", "AUGLAG", "AUGLAG_EQ",
-                   "GN_ISRES"});
+  s.equality =
+      is({"LD_SLSQP", "LN_COBYLA", "LD_AUGLAG", "LN_AUGLAG", "LD_AUGLAG_EQ",
+          "LN_AUGLAG_EQ", "AUGLAG", "AUGLAG_EQ", "GN_ISRES"});
   s.inequality =
       is({"LD_SLSQP", "LN_COBYLA", "LD_MMA", "LD_CCSAQ", "LD_AUGLAG",
           "LN_AUGLAG", "LD_AUGLAG_EQ", "LN_AUGLAG_EQ", "AUGLAG", "AUGLAG_EQ",
@@ -165,8 +166,8 @@ class Adapter {
   }
 
   // c_k = g_i - g_l_i for the equality rows.
-  static void Equality(unsigned mc, double* result, unsigned n,
-                       const double* x, double* grad, void* data) {
+  static void Equality(unsigned mc, double* result, unsigned n, const double* x,
+                       double* grad, void* data) {
     auto* self = static_cast<Adapter*>(data);
     self->Constraints(mc, result, n, x, grad, /*equality=*/true);
   }
@@ -186,6 +187,58 @@ class Adapter {
     if (dims_.m == 0) return v;
     if (nlp_.EvalG(z, g_.data()) != EvalStatus::kOk) return NAN;
     return std::max(v, Violation());
+  }
+
+  // An estimate of the scaled dual infeasibility at z, since NLopt returns
+  // no multipliers: the least-squares multipliers of the active
+  // constraints (equalities, and inequality sides within `active_tol`),
+  //   lambda = argmin || (grad f + J_A^T lambda)_F ||_2,
+  // over the free variables F (not within active_tol of a bound, whose
+  // multipliers would absorb their components), then
+  // || (grad f + J_A^T lambda)_F ||_inf / s_d with Ipopt's scaling s_d =
+  // max(100, ||lambda||_1 / m) / 100 (Waechter and Biegler 2006, eq. (5)).
+  // The multipliers' signs are not checked. NaN if z cannot be evaluated.
+  double EstimateDual(const double* z, double active_tol) {
+    const int n = dims_.n;
+    if (nlp_.EvalGradF(z, grad_.data()) != EvalStatus::kOk) return NAN;
+    if (dims_.m > 0 && (nlp_.EvalG(z, g_.data()) != EvalStatus::kOk ||
+                        nlp_.EvalJacobian(z, jac_.data()) != EvalStatus::kOk)) {
+      return NAN;
+    }
+    std::vector<int> free;
+    for (int j = 0; j < n; ++j) {
+      const double tol_j = active_tol * std::max(1.0, std::abs(z[j]));
+      if (z[j] - z_l_[j] > tol_j && z_u_[j] - z[j] > tol_j) free.push_back(j);
+    }
+    std::vector<int> col_of(n, -1);
+    for (size_t k = 0; k < free.size(); ++k) col_of[free[k]] = int(k);
+    std::vector<int> active;
+    for (int i = 0; i < dims_.m; ++i) {
+      const double tol_i = active_tol * std::max(1.0, std::abs(g_[i]));
+      if (g_l_[i] == g_u_[i] || std::abs(g_[i] - g_u_[i]) <= tol_i ||
+          std::abs(g_[i] - g_l_[i]) <= tol_i) {
+        active.push_back(i);
+      }
+    }
+    std::vector<int> a_of(dims_.m, -1);
+    for (size_t k = 0; k < active.size(); ++k) a_of[active[k]] = int(k);
+    Eigen::VectorXd rhs(free.size());
+    for (size_t k = 0; k < free.size(); ++k) rhs[k] = -grad_[free[k]];
+    Eigen::VectorXd residual = -rhs;
+    Eigen::VectorXd lambda;
+    if (!active.empty() && !free.empty()) {
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(free.size(), active.size());
+      for (int k = 0; k < dims_.nnz_jac; ++k) {
+        const int r = a_of[rows_[k]], c = col_of[cols_[k]];
+        if (r >= 0 && c >= 0) a(c, r) += jac_[k];
+      }
+      lambda = a.colPivHouseholderQr().solve(rhs);
+      residual = a * lambda - rhs;
+    }
+    const double s_d =
+        active.empty() ? 1.0
+                       : std::max(100.0, lambda.lpNorm<1>() / dims_.m) / 100.0;
+    return free.empty() ? 0.0 : residual.lpNorm<Eigen::Infinity>() / s_d;
   }
 
  private:
@@ -321,19 +374,31 @@ class NloptSolver final : public SolverBase {
          "the NLopt algorithm, by its NLopt name", names},
         {"local_algorithm", OptionType::kString, "LD_LBFGS",
          "the subsidiary optimizer of AUGLAG and MLSL", names},
-        {"ftol_rel", OptionType::kDouble, "-1",
+        {"ftol_rel",
+         OptionType::kDouble,
+         "-1",
          "relative change of f to stop; < 0: "
          "SolveSettings::optimality_tolerance",
          {}},
-        {"xtol_rel", OptionType::kDouble, "-1",
+        {"xtol_rel",
+         OptionType::kDouble,
+         "-1",
          "relative change of z to stop; < 0: "
          "SolveSettings::optimality_tolerance",
          {}},
-        {"ftol_abs", OptionType::kDouble, "0",
-         "absolute change of f to stop; 0: off", {}},
-        {"maxeval", OptionType::kInt, "0",
-         "evaluations of f; 0: SolveSettings::max_iterations", {}},
-        {"acceptable_tolerance", OptionType::kDouble, "1e-6",
+        {"ftol_abs",
+         OptionType::kDouble,
+         "0",
+         "absolute change of f to stop; 0: off",
+         {}},
+        {"maxeval",
+         OptionType::kInt,
+         "0",
+         "evaluations of f; 0: SolveSettings::max_iterations",
+         {}},
+        {"acceptable_tolerance",
+         OptionType::kDouble,
+         "1e-6",
          "a converged point violating the constraints by at most this "
          "(but more than feasibility_tolerance) is acceptable",
          {}},
@@ -383,8 +448,9 @@ class NloptSolver final : public SolverBase {
       for (int j = 0; j < dims.n; ++j) {
         if (!std::isfinite(adapter.lower()[j]) ||
             !std::isfinite(adapter.upper()[j])) {
-          return skip("is a global algorithm and needs finite bounds on "
-                      "every variable");
+          return skip(
+              "is a global algorithm and needs finite bounds on "
+              "every variable");
         }
       }
     }
@@ -395,8 +461,8 @@ class NloptSolver final : public SolverBase {
     auto check = [&](nlopt_result r, const char* what) {
       if (r < 0) {
         const char* msg = nlopt_get_errmsg(opt.get());
-        throw std::runtime_error(std::string("NLopt ") + what + " failed: " +
-                                 nlopt_result_to_string(r) +
+        throw std::runtime_error(std::string("NLopt ") + what +
+                                 " failed: " + nlopt_result_to_string(r) +
                                  (msg ? std::string(": ") + msg : ""));
       }
     };
@@ -494,38 +560,46 @@ class NloptSolver final : public SolverBase {
       return;
     }
     const double violation = adapter.MeasureViolation(z.data());
-    result->native_message += "; violation " + Num(violation);
     const double acceptable = options_.GetDouble("acceptable_tolerance");
-    auto by_violation = [&](SolveStatus otherwise) {
-      if (violation <= tol) return SolveStatus::kSolved;
-      if (violation <= acceptable) return SolveStatus::kAcceptable;
-      return otherwise;
-    };
+    const double dual = adapter.EstimateDual(z.data(), acceptable);
+    result->native_message += "; trajbench measures violation " +
+                              Num(violation) + ", estimated dual " + Num(dual);
+    // Solved only if the point meets the run's tolerances, measured here.
+    const bool optimal = dual <= settings.optimality_tolerance;
+    const bool feasible = violation <= tol;
+    const bool nearly = violation <= acceptable;
     switch (r) {
       case NLOPT_SUCCESS:
       case NLOPT_STOPVAL_REACHED:
       case NLOPT_FTOL_REACHED:
       case NLOPT_XTOL_REACHED:
-        result->status = by_violation(SolveStatus::kInfeasible);
+        // NLopt's tests are on the change of f and z: its convergence is
+        // "acceptable" unless the KKT estimate confirms the tolerances.
+        result->status = feasible && optimal ? SolveStatus::kSolved
+                         : nearly            ? SolveStatus::kAcceptable
+                                             : SolveStatus::kInfeasible;
         break;
-      case NLOPT_ROUNDOFF_LIMITED: {
+      case NLOPT_ROUNDOFF_LIMITED:
+      case NLOPT_FAILURE:
         // "The optimization still typically returns a useful result"
-        // (NLopt manual), but the tolerances were not met.
-        SolveStatus s = by_violation(SolveStatus::kInfeasible);
-        result->status =
-            s == SolveStatus::kSolved ? SolveStatus::kAcceptable : s;
+        // (NLopt manual, on ROUNDOFF_LIMITED); L-BFGS and SLSQP also return
+        // FAILURE when their line search fails at a solution. Acceptable
+        // if the point measures feasible and stationary; otherwise the
+        // search failed (FAILURE: a singular or failed QP subproblem, or no
+        // descent), or stopped at an infeasible point.
+        if (feasible && optimal) {
+          result->status = SolveStatus::kAcceptable;
+        } else if (r == NLOPT_ROUNDOFF_LIMITED && !nearly) {
+          result->status = SolveStatus::kInfeasible;
+        } else {
+          result->status = SolveStatus::kDiverged;
+        }
         break;
-      }
       case NLOPT_MAXEVAL_REACHED:
         result->status = SolveStatus::kIterationLimit;
         break;
       case NLOPT_MAXTIME_REACHED:
         result->status = SolveStatus::kTimeLimit;
-        break;
-      case NLOPT_FAILURE:
-        // SLSQP: a singular or failed QP subproblem, or a line search that
-        // found no descent.
-        result->status = SolveStatus::kDiverged;
         break;
       case NLOPT_OUT_OF_MEMORY:
         result->status = SolveStatus::kOutOfMemory;
