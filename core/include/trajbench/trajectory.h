@@ -23,9 +23,10 @@ enum class StateInterpolation {
   // direct collocation polynomial; Hermite-Simpson's interpolant). Needs
   // `xdot`.
   kCubicHermite,
-  // Quadratic with x'(t) linear from x'_k to x'_{k+1} (the trapezoidal
-  // rule's interpolant, Kelly 2017 eq. 4.10): x = x_k + x'_k s + s^2/(2h)
-  // (x'_{k+1} - x'_k), s = t - t_k. Needs `xdot`.
+  // The quadratic through x_k and x_{k+1} with slope x'_k at t_k:
+  // x = x_k + h x'_k p + (x_{k+1} - x_k - h x'_k) p^2, p = (t - t_k) / h.
+  // Continuous; where the trapezoidal defect vanishes it equals Kelly 2017
+  // eq. (4.10), the trapezoidal rule's interpolant. Needs `xdot`.
   kQuadratic,
 };
 
@@ -62,6 +63,12 @@ struct Trajectory {
   std::vector<double> constraint_times;
   StateInterpolation state_interpolation = StateInterpolation::kLinear;
   ControlInterpolation control_interpolation = ControlInterpolation::kLinear;
+  // Which interval a knot belongs to. By default t_k starts interval k
+  // ([t_k, t_{k+1})); with left_limits the knot ends interval k - 1
+  // ((t_{k-1}, t_k]), so x'(t_k) and a held control are the left limits.
+  // Methods that impose the dynamics at the right end of an interval
+  // (backward Euler, trapezoid) set it.
+  bool left_limits = false;
 
   int num_knots() const { return static_cast<int>(t.size()); }
   double initial_time() const { return t.front(); }
@@ -70,8 +77,9 @@ struct Trajectory {
   // Empty if the sizes and times are consistent, else what is wrong.
   std::string Validate() const;
 
-  // The interval k with t_k <= time < t_{k+1}; times outside [t_0, t_f] map
-  // to the first or last interval (the interpolant is extrapolated).
+  // The interval k with t_k <= time < t_{k+1} (t_k < time <= t_{k+1} with
+  // left_limits); times outside [t_0, t_f] map to the first or last
+  // interval (the interpolant is extrapolated).
   int Interval(double time) const;
 
   // Evaluate the interpolant at `time`. Outputs have nx (state, rate) and nu

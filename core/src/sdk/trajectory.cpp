@@ -59,7 +59,8 @@ int Trajectory::Interval(double time) const {
   const int last = num_knots() - 2;
   if (time <= t.front()) return 0;
   if (time >= t.back()) return last;
-  auto it = std::upper_bound(t.begin(), t.end(), time);
+  auto it = left_limits ? std::lower_bound(t.begin(), t.end(), time)
+                        : std::upper_bound(t.begin(), t.end(), time);
   return std::min(last, static_cast<int>(it - t.begin()) - 1);
 }
 
@@ -88,11 +89,9 @@ void Trajectory::State(double time, double* out) const {
       return;
     }
     case StateInterpolation::kQuadratic: {
-      // Kelly 2017, eq. (4.10).
       const double* f0 = &xdot[k * nx];
-      const double* f1 = &xdot[(k + 1) * nx];
       for (int i = 0; i < nx; ++i) {
-        out[i] = x0[i] + f0[i] * s + s * s / (2 * h) * (f1[i] - f0[i]);
+        out[i] = x0[i] + f0[i] * s + (x1[i] - x0[i] - h * f0[i]) * p * p;
       }
       return;
     }
@@ -123,8 +122,9 @@ void Trajectory::StateRate(double time, double* out) const {
     }
     case StateInterpolation::kQuadratic: {
       const double* f0 = &xdot[k * nx];
-      const double* f1 = &xdot[(k + 1) * nx];
-      for (int i = 0; i < nx; ++i) out[i] = f0[i] + p * (f1[i] - f0[i]);
+      for (int i = 0; i < nx; ++i) {
+        out[i] = f0[i] + 2 * p * (x1[i] - x0[i] - h * f0[i]) / h;
+      }
       return;
     }
   }
@@ -139,7 +139,9 @@ void Trajectory::Control(double time, double* out) const {
   const double* u1 = &u[(k + 1) * nu];
   switch (control_interpolation) {
     case ControlInterpolation::kZeroOrderHold: {
-      const double* src = time >= t.back() ? u1 : u0;
+      // The held value is the one at the knot that owns the interval.
+      const bool right = left_limits ? time > t.front() : time >= t.back();
+      const double* src = right ? u1 : u0;
       std::copy(src, src + nu, out);
       return;
     }

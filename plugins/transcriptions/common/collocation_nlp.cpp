@@ -1,0 +1,521 @@
+#include "collocation_nlp.h"
+
+#include <algorithm>
+#include <set>
+#include <stdexcept>
+
+namespace trajbench::collocation {
+
+EvalStatus FillKnots(const Problem& problem, const double* z, double t0,
+                     double span, const std::vector<double>& point_tau,
+                     const std::vector<int>& knot_points, bool with_xdot,
+                     Trajectory* out, std::string* error) {
+  const ProblemInfo& info = problem.info();
+  const int nx = info.nx(), nu = info.nu(), w = nx + nu;
+  const int K = static_cast<int>(knot_points.size());
+  Trajectory& tr = *out;
+  tr = Trajectory{};
+  tr.nx = nx;
+  tr.nu = nu;
+  tr.t.resize(K);
+  tr.x.resize(K * nx);
+  tr.u.resize(K * nu);
+  if (with_xdot) tr.xdot.resize(K * nx);
+  for (int k = 0; k < K; ++k) {
+    const int p = knot_points[k];
+    tr.t[k] = t0 + point_tau[p] * span;
+    std::copy(z + p * w, z + p * w + nx, &tr.x[k * nx]);
+    std::copy(z + p * w + nx, z + (p + 1) * w, &tr.u[k * nu]);
+    if (with_xdot) {
+      EvalStatus s = problem.Dynamics(tr.t[k], z + p * w, z + p * w + nx,
+                                      &tr.xdot[k * nx], nullptr);
+      if (s != EvalStatus::kOk) {
+        *error = problem.last_error();
+        return s;
+      }
+    }
+  }
+  return EvalStatus::kOk;
+}
+
+CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
+                               const Trajectory& guess,
+                               TrajectoryBuilder builder)
+    : problem_(problem),
+      info_(problem.info()),
+      layout_(std::move(layout)),
+      builder_(std::move(builder)) {
+  nx_ = info_.nx();
+  nu_ = info_.nu();
+  nc_ = info_.num_path;
+  w_ = nx_ + nu_;
+  nz_ = w_ + 1;
+  free_ = info_.free_final_time;
+  const int P = layout_.num_points;
+  t_index_ = free_ ? P * w_ : -1;
+  t0_ = info_.initial_time;
+  fixed_span_ = info_.final_time - info_.initial_time;
+  const int S = static_cast<int>(layout_.sites.size());
+  for (int s = 0; s < S; ++s) {
+    if (layout_.sites[s].path) {
+      if (layout_.sites[s].p1 >= 0) {
+        throw std::logic_error("path sites must be one-point sites");
+      }
+      path_sites_.push_back(s);
+    }
+  }
+  site_path_index_.assign(S, -1);
+  for (size_t k = 0; k < path_sites_.size(); ++k) {
+    site_path_index_[path_sites_[k]] = static_cast<int>(k);
+  }
+  site_rate_terms_.assign(S, {});
+  for (size_t k = 0; k < layout_.rate_terms.size(); ++k) {
+    site_rate_terms_[layout_.rate_terms[k].site].push_back(static_cast<int>(k));
+  }
+  dims_.n = P * w_ + (free_ ? 1 : 0);
+  dims_.m =
+      layout_.num_blocks * nx_ + static_cast<int>(path_sites_.size()) * nc_;
+
+  // Jacobian structure: a dense nx x w block per (block, touched point).
+  jac_blocks_.assign(layout_.num_blocks, {});
+  for (const StateTerm& t : layout_.state_terms)
+    jac_blocks_[t.block][t.point] = 0;
+  for (const RateTerm& t : layout_.rate_terms) {
+    const Site& s = layout_.sites[t.site];
+    jac_blocks_[t.block][s.p0] = 0;
+    if (s.p1 >= 0) jac_blocks_[t.block][s.p1] = 0;
+  }
+  int offset = 0;
+  for (auto& block : jac_blocks_) {
+    for (auto& [point, off] : block) {
+      off = offset;
+      offset += nx_ * w_;
+    }
+  }
+  jac_t_offset_ = offset;
+  if (free_) offset += layout_.num_blocks * nx_;
+  jac_path_offset_ = offset;
+  offset +=
+      static_cast<int>(path_sites_.size()) * (nc_ * w_ + (free_ ? nc_ : 0));
+  dims_.nnz_jac = offset;
+
+  // Hessian structure: diagonal blocks (lower triangle) and the off-diagonal
+  // blocks of two-point sites; then the t_f row.
+  std::set<std::pair<int, int>> pairs;
+  std::set<int> points;
+  for (const Site& s : layout_.sites) {
+    pairs.insert({s.p0, s.p0});
+    points.insert(s.p0);
+    if (s.p1 >= 0) {
+      pairs.insert({s.p1, s.p1});
+      pairs.insert({std::max(s.p0, s.p1), std::min(s.p0, s.p1)});
+      points.insert(s.p1);
+    }
+  }
+  pairs.insert({P - 1, P - 1});
+  points.insert(P - 1);
+  offset = 0;
+  for (const auto& pr : pairs) {
+    hess_blocks_[pr] = offset;
+    offset += pr.first == pr.second ? w_ * (w_ + 1) / 2 : w_ * w_;
+  }
+  if (free_) {
+    for (int p : points) {
+      hess_t_offsets_[p] = offset;
+      offset += w_;
+    }
+    hess_tt_offset_ = offset++;
+  }
+  dims_.nnz_hess = offset;
+
+  // Workspace.
+  y_.resize(S * w_);
+  ts_.resize(S);
+  f_.resize(S * nx_);
+  fjac_.resize(S * nx_ * nz_);
+  l_.resize(S);
+  lgrad_.resize(S * nz_);
+  c_.resize(std::max(1, nc_));
+  cjac_.resize(std::max(1, nc_ * nz_));
+  h_.resize(nz_ * nz_);
+  th_.resize((nx_ + 1) * (nx_ + 1));
+  tg_.resize(nx_ + 1);
+  m_.resize(nx_);
+  psi_.resize(nz_);
+
+  // Initial point: the guess's interpolant at every point time.
+  z0_.assign(dims_.n, 0.0);
+  const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
+  for (int p = 0; p < P; ++p) {
+    const double t = g0 + layout_.point_tau[p] * gspan;
+    guess.State(t, &z0_[p * w_]);
+    guess.Control(t, &z0_[p * w_ + nx_]);
+  }
+  if (free_) z0_[t_index_] = guess.final_time();
+}
+
+double CollocationNlp::Span(const double* z) const {
+  return free_ ? z[t_index_] - t0_ : fixed_span_;
+}
+
+int CollocationNlp::PathRow(int k) const {
+  return layout_.num_blocks * nx_ + k * nc_;
+}
+
+int CollocationNlp::JacOffset(int r, int p) const {
+  return jac_blocks_[r].at(p);
+}
+
+int CollocationNlp::HessOffset(int hi, int lo) const {
+  return hess_blocks_.at({hi, lo});
+}
+
+void CollocationNlp::SiteInput(const double* z, int s, double span) {
+  const Site& site = layout_.sites[s];
+  double* y = &y_[s * w_];
+  for (int j = 0; j < w_; ++j) y[j] = site.a0 * z[site.p0 * w_ + j];
+  if (site.p1 >= 0) {
+    for (int j = 0; j < w_; ++j) y[j] += site.a1 * z[site.p1 * w_ + j];
+  }
+  ts_[s] = t0_ + site.tau * span;
+}
+
+EvalStatus CollocationNlp::Fail(EvalStatus s) {
+  error_ = problem_.last_error();
+  return s;
+}
+
+EvalStatus CollocationNlp::EvalSites(const double* z, bool derivatives) {
+  const double span = Span(z);
+  for (size_t s = 0; s < layout_.sites.size(); ++s) {
+    SiteInput(z, static_cast<int>(s), span);
+    const double* y = &y_[s * w_];
+    EvalStatus st =
+        problem_.Dynamics(ts_[s], y, y + nx_, &f_[s * nx_],
+                          derivatives ? &fjac_[s * nx_ * nz_] : nullptr);
+    if (st != EvalStatus::kOk) return Fail(st);
+    l_[s] = 0;
+    if (layout_.sites[s].quad != 0.0) {
+      st = problem_.RunningCost(ts_[s], y, y + nx_, &l_[s],
+                                derivatives ? &lgrad_[s * nz_] : nullptr);
+      if (st != EvalStatus::kOk) return Fail(st);
+    } else if (derivatives) {
+      std::fill(&lgrad_[s * nz_], &lgrad_[s * nz_] + nz_, 0.0);
+    }
+  }
+  return EvalStatus::kOk;
+}
+
+void CollocationNlp::Bounds(double* zl, double* zu, double* gl,
+                            double* gu) const noexcept {
+  const int P = layout_.num_points;
+  for (int p = 0; p < P; ++p) {
+    for (int i = 0; i < nx_; ++i) {
+      double lo = info_.x_lower[i], hi = info_.x_upper[i];
+      if (p == 0) {
+        lo = std::max(lo, info_.x0_lower[i]);
+        hi = std::min(hi, info_.x0_upper[i]);
+      }
+      if (p == P - 1) {
+        lo = std::max(lo, info_.xf_lower[i]);
+        hi = std::min(hi, info_.xf_upper[i]);
+      }
+      zl[p * w_ + i] = lo;
+      zu[p * w_ + i] = hi;
+    }
+    for (int j = 0; j < nu_; ++j) {
+      zl[p * w_ + nx_ + j] = info_.u_lower[j];
+      zu[p * w_ + nx_ + j] = info_.u_upper[j];
+    }
+  }
+  if (free_) {
+    zl[t_index_] = info_.final_time_min;
+    zu[t_index_] = info_.final_time_max;
+  }
+  const int defects = layout_.num_blocks * nx_;
+  std::fill(gl, gl + defects, 0.0);
+  std::fill(gu, gu + defects, 0.0);
+  std::fill(gl + defects, gl + dims_.m, -kInfinity);
+  std::fill(gu + defects, gu + dims_.m, 0.0);
+}
+
+void CollocationNlp::InitialPoint(double* z) const noexcept {
+  std::copy(z0_.begin(), z0_.end(), z);
+}
+
+void CollocationNlp::JacobianStructure(int* rows, int* cols) const noexcept {
+  for (int r = 0; r < layout_.num_blocks; ++r) {
+    for (const auto& [p, off] : jac_blocks_[r]) {
+      for (int i = 0; i < nx_; ++i) {
+        for (int j = 0; j < w_; ++j) {
+          rows[off + i * w_ + j] = r * nx_ + i;
+          cols[off + i * w_ + j] = p * w_ + j;
+        }
+      }
+    }
+  }
+  if (free_) {
+    for (int row = 0; row < layout_.num_blocks * nx_; ++row) {
+      rows[jac_t_offset_ + row] = row;
+      cols[jac_t_offset_ + row] = t_index_;
+    }
+  }
+  int e = jac_path_offset_;
+  for (size_t k = 0; k < path_sites_.size(); ++k) {
+    const int p = layout_.sites[path_sites_[k]].p0;
+    for (int r = 0; r < nc_; ++r) {
+      for (int j = 0; j < w_; ++j) {
+        rows[e] = PathRow(static_cast<int>(k)) + r;
+        cols[e++] = p * w_ + j;
+      }
+    }
+    for (int r = 0; r < nc_ && free_; ++r) {
+      rows[e] = PathRow(static_cast<int>(k)) + r;
+      cols[e++] = t_index_;
+    }
+  }
+}
+
+void CollocationNlp::HessianStructure(int* rows, int* cols) const noexcept {
+  for (const auto& [pr, off] : hess_blocks_) {
+    const auto [hi, lo] = pr;
+    int e = off;
+    for (int r = 0; r < w_; ++r) {
+      for (int c = 0; c < (hi == lo ? r + 1 : w_); ++c) {
+        rows[e] = hi * w_ + r;
+        cols[e++] = lo * w_ + c;
+      }
+    }
+  }
+  for (const auto& [p, off] : hess_t_offsets_) {
+    for (int j = 0; j < w_; ++j) {
+      rows[off + j] = t_index_;
+      cols[off + j] = p * w_ + j;
+    }
+  }
+  if (free_) {
+    rows[hess_tt_offset_] = t_index_;
+    cols[hess_tt_offset_] = t_index_;
+  }
+}
+
+EvalStatus CollocationNlp::EvalF(const double* z, double* f) noexcept {
+  const double span = Span(z);
+  double sum = 0;
+  for (size_t s = 0; s < layout_.sites.size(); ++s) {
+    if (layout_.sites[s].quad == 0.0) continue;
+    SiteInput(z, static_cast<int>(s), span);
+    const double* y = &y_[s * w_];
+    double l;
+    EvalStatus st = problem_.RunningCost(ts_[s], y, y + nx_, &l, nullptr);
+    if (st != EvalStatus::kOk) return Fail(st);
+    sum += layout_.sites[s].quad * l;
+  }
+  double phi;
+  const int last = layout_.num_points - 1;
+  EvalStatus st =
+      problem_.TerminalCost(t0_ + span, z + last * w_, &phi, nullptr);
+  if (st != EvalStatus::kOk) return Fail(st);
+  *f = span * sum + phi;
+  return EvalStatus::kOk;
+}
+
+EvalStatus CollocationNlp::EvalGradF(const double* z, double* g) noexcept {
+  const double span = Span(z);
+  std::fill(g, g + dims_.n, 0.0);
+  for (size_t s = 0; s < layout_.sites.size(); ++s) {
+    const Site& site = layout_.sites[s];
+    if (site.quad == 0.0) continue;
+    SiteInput(z, static_cast<int>(s), span);
+    const double* y = &y_[s * w_];
+    double l;
+    EvalStatus st = problem_.RunningCost(ts_[s], y, y + nx_, &l, psi_.data());
+    if (st != EvalStatus::kOk) return Fail(st);
+    const double coef = span * site.quad;
+    for (int j = 0; j < w_; ++j)
+      g[site.p0 * w_ + j] += coef * site.a0 * psi_[j];
+    if (site.p1 >= 0) {
+      for (int j = 0; j < w_; ++j)
+        g[site.p1 * w_ + j] += coef * site.a1 * psi_[j];
+    }
+    if (free_) g[t_index_] += site.quad * (l + span * site.tau * psi_[w_]);
+  }
+  double phi;
+  const int last = layout_.num_points - 1;
+  EvalStatus st =
+      problem_.TerminalCost(t0_ + span, z + last * w_, &phi, tg_.data());
+  if (st != EvalStatus::kOk) return Fail(st);
+  for (int i = 0; i < nx_; ++i) g[last * w_ + i] += tg_[i];
+  if (free_) g[t_index_] += tg_[nx_];
+  return EvalStatus::kOk;
+}
+
+EvalStatus CollocationNlp::EvalG(const double* z, double* g) noexcept {
+  EvalStatus st = EvalSites(z, false);
+  if (st != EvalStatus::kOk) return st;
+  const double span = Span(z);
+  std::fill(g, g + layout_.num_blocks * nx_, 0.0);
+  for (const StateTerm& t : layout_.state_terms) {
+    for (int i = 0; i < nx_; ++i)
+      g[t.block * nx_ + i] += t.coef * z[t.point * w_ + i];
+  }
+  for (const RateTerm& t : layout_.rate_terms) {
+    for (int i = 0; i < nx_; ++i) {
+      g[t.block * nx_ + i] += span * t.coef * f_[t.site * nx_ + i];
+    }
+  }
+  for (size_t k = 0; k < path_sites_.size(); ++k) {
+    const int s = path_sites_[k];
+    const double* y = &y_[s * w_];
+    st = problem_.PathConstraints(ts_[s], y, y + nx_,
+                                  g + PathRow(static_cast<int>(k)), nullptr);
+    if (st != EvalStatus::kOk) return Fail(st);
+  }
+  return EvalStatus::kOk;
+}
+
+EvalStatus CollocationNlp::EvalJacobian(const double* z, double* v) noexcept {
+  EvalStatus st = EvalSites(z, true);
+  if (st != EvalStatus::kOk) return st;
+  const double span = Span(z);
+  std::fill(v, v + dims_.nnz_jac, 0.0);
+  for (const StateTerm& t : layout_.state_terms) {
+    const int off = JacOffset(t.block, t.point);
+    for (int i = 0; i < nx_; ++i) v[off + i * w_ + i] += t.coef;
+  }
+  for (const RateTerm& t : layout_.rate_terms) {
+    const Site& site = layout_.sites[t.site];
+    const double* J = &fjac_[t.site * nx_ * nz_];
+    for (int which = 0; which < 2; ++which) {
+      const int p = which == 0 ? site.p0 : site.p1;
+      if (p < 0) continue;
+      const double a = (which == 0 ? site.a0 : site.a1) * span * t.coef;
+      const int off = JacOffset(t.block, p);
+      for (int i = 0; i < nx_; ++i) {
+        for (int j = 0; j < w_; ++j) v[off + i * w_ + j] += a * J[i * nz_ + j];
+      }
+    }
+    if (free_) {
+      // d(S coef f(t_0 + tau S, y))/dS = coef (f + S tau df/dt).
+      for (int i = 0; i < nx_; ++i) {
+        v[jac_t_offset_ + t.block * nx_ + i] +=
+            t.coef * (f_[t.site * nx_ + i] + span * site.tau * J[i * nz_ + w_]);
+      }
+    }
+  }
+  int e = jac_path_offset_;
+  for (size_t k = 0; k < path_sites_.size(); ++k) {
+    const int s = path_sites_[k];
+    const double* y = &y_[s * w_];
+    st = problem_.PathConstraints(ts_[s], y, y + nx_, c_.data(), cjac_.data());
+    if (st != EvalStatus::kOk) return Fail(st);
+    for (int r = 0; r < nc_; ++r) {
+      for (int j = 0; j < w_; ++j) v[e++] = cjac_[r * nz_ + j];
+    }
+    for (int r = 0; r < nc_ && free_; ++r) {
+      v[e++] = layout_.sites[s].tau * cjac_[r * nz_ + w_];
+    }
+  }
+  return EvalStatus::kOk;
+}
+
+EvalStatus CollocationNlp::EvalHessian(const double* z, double sigma,
+                                       const double* lambda,
+                                       double* v) noexcept {
+  const double span = Span(z);
+  if (free_) {
+    EvalStatus st = EvalSites(z, true);
+    if (st != EvalStatus::kOk) return st;
+  }
+  std::fill(v, v + dims_.nnz_hess, 0.0);
+  std::vector<double>& mu = m_;  // Per-site weights, built per site below.
+  for (size_t s = 0; s < layout_.sites.size(); ++s) {
+    const Site& site = layout_.sites[s];
+    SiteInput(z, static_cast<int>(s), span);
+    // m_s = sum over rate terms of this site of coef * lambda_block.
+    std::fill(mu.begin(), mu.end(), 0.0);
+    for (int k : site_rate_terms_[s]) {
+      const RateTerm& t = layout_.rate_terms[k];
+      for (int i = 0; i < nx_; ++i) mu[i] += t.coef * lambda[t.block * nx_ + i];
+    }
+    // The point Hessian takes S m_s and sigma S quad_s.
+    for (int i = 0; i < nx_; ++i) psi_[i] = span * mu[i];
+    const double* y = &y_[s * w_];
+    const int k = site_path_index_[s];
+    const double* nu = k >= 0 ? lambda + PathRow(k) : nullptr;
+    EvalStatus st =
+        problem_.PointHessian(ts_[s], y, y + nx_, psi_.data(),
+                              sigma * span * site.quad, nu, h_.data());
+    if (st != EvalStatus::kOk) return Fail(st);
+    auto H = [&](int r, int c) { return h_[c * nz_ + r]; };
+    const int pts[2] = {site.p0, site.p1};
+    const double as[2] = {site.a0, site.a1};
+    for (int a = 0; a < 2; ++a) {
+      if (pts[a] < 0) continue;
+      const int off = HessOffset(pts[a], pts[a]);
+      const double aa = as[a] * as[a];
+      int e = off;
+      for (int r = 0; r < w_; ++r) {
+        for (int c = 0; c <= r; ++c) v[e++] += aa * H(r, c);
+      }
+    }
+    if (site.p1 >= 0) {
+      const bool first_hi = site.p0 > site.p1;
+      const int hi = first_hi ? site.p0 : site.p1,
+                lo = first_hi ? site.p1 : site.p0;
+      const int off = HessOffset(hi, lo);
+      const double ab = site.a0 * site.a1;
+      for (int r = 0; r < w_; ++r) {
+        for (int c = 0; c < w_; ++c) v[off + r * w_ + c] += ab * H(r, c);
+      }
+    }
+    if (free_) {
+      // psi per unit S and its gradient in (y, t).
+      const double* J = &fjac_[s * nx_ * nz_];
+      const double wl = sigma * site.quad;
+      double psi_t = wl * lgrad_[s * nz_ + w_];
+      for (int i = 0; i < nx_; ++i) psi_t += mu[i] * J[i * nz_ + w_];
+      for (int a = 0; a < 2; ++a) {
+        if (pts[a] < 0) continue;
+        const int off = hess_t_offsets_.at(pts[a]);
+        for (int j = 0; j < w_; ++j) {
+          double psi_y = wl * lgrad_[s * nz_ + j];
+          for (int i = 0; i < nx_; ++i) psi_y += mu[i] * J[i * nz_ + j];
+          v[off + j] += as[a] * (psi_y + site.tau * H(j, w_));
+        }
+      }
+      v[hess_tt_offset_] +=
+          2 * site.tau * psi_t + site.tau * site.tau * H(w_, w_);
+    }
+  }
+  // sigma * Phi(t_f, x_{P-1}).
+  const int last = layout_.num_points - 1;
+  EvalStatus st =
+      problem_.TerminalHessian(t0_ + span, z + last * w_, sigma, th_.data());
+  if (st != EvalStatus::kOk) return Fail(st);
+  auto TH = [&](int r, int c) { return th_[c * (nx_ + 1) + r]; };
+  int e = HessOffset(last, last);
+  for (int r = 0; r < w_; ++r) {
+    for (int c = 0; c <= r; ++c, ++e) {
+      if (r < nx_ && c < nx_) v[e] += TH(r, c);
+    }
+  }
+  if (free_) {
+    const int off = hess_t_offsets_.at(last);
+    for (int j = 0; j < nx_; ++j) v[off + j] += TH(nx_, j);
+    v[hess_tt_offset_] += TH(nx_, nx_);
+  }
+  return EvalStatus::kOk;
+}
+
+EvalStatus CollocationNlp::ToTrajectory(const double* z,
+                                        Trajectory* out) const noexcept {
+  try {
+    return builder_(problem_, z, t0_, Span(z), out, &error_);
+  } catch (const std::exception& e) {
+    error_ = e.what();
+    return EvalStatus::kFatal;
+  }
+}
+
+}  // namespace trajbench::collocation

@@ -1,0 +1,153 @@
+// A sparse NLP for every transcription whose constraints are linear in the
+// point states and in h * f at evaluation sites: direct transcription
+// (Euler, trapezoid, midpoint) and separated Hermite-Simpson. One engine
+// computes values, exact sparse Jacobians and exact sparse Hessians,
+// including a free final time; a transcription only describes its layout.
+//
+// Layout. The variables are the states and controls at P points,
+// z_p = (x_p, u_p) of w = nx + nu entries, stored point after point, then
+// t_f last if the final time is free. With S = t_f - t_0, point p sits at
+// t_p = t_0 + tau_p S. A site s evaluates f, L (and, if it is a path site,
+// c) at t_s = t_0 + tau_s S and y_s = a0 z_p0 + a1 z_p1 (a one-point site has
+// p1 = -1). Constraint block r (nx rows) is
+//
+//   D_r = sum_{state terms} coef * x_p + S * sum_{rate terms} coef * f_s,
+//
+// so that h = dtau * S enters through the coefficients. The objective is
+// S sum_s quad_s L_s + Phi(t_f, x_{P-1}) and path constraints
+// c(t_s, y_s) <= 0 hold at the path sites.
+//
+// Second derivatives. With the block multipliers lambda_r, the weight of
+// f_s in the Lagrangian is S m_s, m_s = sum coef lambda_r, so every site
+// contributes G_s = S psi_s(y_s, t_s) + nu_s^T c_s with
+// psi_s = m_s^T f_s + sigma quad_s L_s. Its Hessian in (z, t_f) follows from
+// the point Hessian H_s of G_s in (y, t) (Problem::PointHessian):
+//   d2G/dy2 = H_yy,  d2G/dy dt_f = psi_y + tau_s H_yt,
+//   d2G/dt_f^2 = 2 tau_s psi_t + tau_s^2 H_tt,
+// and chain rule through the linear map y_s = a0 z_p0 + a1 z_p1.
+#ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_COLLOCATION_NLP_H_
+#define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_COLLOCATION_NLP_H_
+
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "trajbench/nlp.h"
+#include "trajbench/problem.h"
+
+namespace trajbench::collocation {
+
+struct Site {
+  double tau = 0.0;  // Normalized time.
+  int p0 = 0;
+  double a0 = 1.0;
+  int p1 = -1;  // -1: a one-point site.
+  double a1 = 0.0;
+  double quad = 0.0;  // Running-cost weight per unit S.
+  bool path = false;  // Path constraints hold here.
+};
+
+struct StateTerm {
+  int block, point;
+  double coef;
+};
+struct RateTerm {
+  int block, site;
+  double coef;  // Per unit S.
+};
+
+struct Layout {
+  int num_points = 0;
+  std::vector<double> point_tau;  // num_points, increasing.
+  std::vector<Site> sites;
+  int num_blocks = 0;
+  std::vector<StateTerm> state_terms;
+  std::vector<RateTerm> rate_terms;
+};
+
+// Builds the trajectory of the method from a point z: knot times, the
+// point values, and the S the point implies.
+using TrajectoryBuilder =
+    std::function<EvalStatus(const Problem& problem, const double* z, double t0,
+                             double span, Trajectory* out, std::string* error)>;
+
+// Starts `out` with the knots of a method: the points `knot_points` of z at
+// t_0 + tau_p S, their states and controls, and (if with_xdot) x'_k =
+// f(t_k, x_k, u_k). Interpolants and constraint times are the caller's.
+EvalStatus FillKnots(const Problem& problem, const double* z, double t0,
+                     double span, const std::vector<double>& point_tau,
+                     const std::vector<int>& knot_points, bool with_xdot,
+                     Trajectory* out, std::string* error);
+
+class CollocationNlp final : public TranscribedNlp {
+ public:
+  // The guess gives the initial point (its interpolant at every point time)
+  // and, for a free final time, the initial t_f.
+  CollocationNlp(const Problem& problem, Layout layout, const Trajectory& guess,
+                 TrajectoryBuilder builder);
+
+  NlpDims dims() const noexcept override { return dims_; }
+  void Bounds(double* zl, double* zu, double* gl,
+              double* gu) const noexcept override;
+  void InitialPoint(double* z) const noexcept override;
+  void JacobianStructure(int* rows, int* cols) const noexcept override;
+  bool has_hessian() const noexcept override { return true; }
+  void HessianStructure(int* rows, int* cols) const noexcept override;
+  EvalStatus EvalF(const double* z, double* f) noexcept override;
+  EvalStatus EvalGradF(const double* z, double* g) noexcept override;
+  EvalStatus EvalG(const double* z, double* g) noexcept override;
+  EvalStatus EvalJacobian(const double* z, double* v) noexcept override;
+  EvalStatus EvalHessian(const double* z, double sigma, const double* lambda,
+                         double* v) noexcept override;
+  const char* last_error() const noexcept override { return error_.c_str(); }
+  EvalStatus ToTrajectory(const double* z,
+                          Trajectory* out) const noexcept override;
+
+  int width() const { return w_; }
+
+ private:
+  double Span(const double* z) const;
+  // y_s and t_s into the site workspace.
+  void SiteInput(const double* z, int s, double span);
+  // f (with Jacobian if asked), L (with gradient if asked) at every site.
+  EvalStatus EvalSites(const double* z, bool derivatives);
+  EvalStatus Fail(EvalStatus s);
+  int PathRow(int path_index) const;
+  // Offset of the dense nx x w Jacobian block (block r, point p).
+  int JacOffset(int r, int p) const;
+  // Offset of the Hessian block (p_hi, p_lo), p_hi >= p_lo.
+  int HessOffset(int hi, int lo) const;
+
+  const Problem& problem_;
+  const ProblemInfo& info_;
+  Layout layout_;
+  TrajectoryBuilder builder_;
+  int nx_, nu_, nc_, w_, nz_;
+  bool free_;
+  int t_index_;  // Index of t_f in z, or -1.
+  double t0_, fixed_span_;
+  NlpDims dims_;
+  std::vector<double> z0_;
+  std::vector<int> path_sites_;       // Site index of each path site.
+  std::vector<int> site_path_index_;  // Path-site number of each site, or -1.
+  std::vector<std::vector<int>> site_rate_terms_;  // Rate terms per site.
+  // Jacobian structure: per block, the points it touches, with offsets.
+  std::vector<std::map<int, int>> jac_blocks_;
+  int jac_t_offset_ = 0;  // First entry of the t_f column (one per row).
+  int jac_path_offset_ = 0;
+  // Hessian structure.
+  std::map<std::pair<int, int>, int> hess_blocks_;
+  std::vector<int> hess_t_points_;     // Points with a t_f-row block.
+  std::map<int, int> hess_t_offsets_;  // Point -> offset of its w entries.
+  int hess_tt_offset_ = -1;
+  // Workspace, allocated once.
+  std::vector<double> y_, ts_, f_, fjac_, l_, lgrad_, c_, cjac_, h_, th_, tg_,
+      m_, psi_;
+  mutable std::string error_;
+};
+
+}  // namespace trajbench::collocation
+
+#endif  // TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_COLLOCATION_NLP_H_
