@@ -10,20 +10,30 @@ foreach(broken bad_abi bad_build_tag no_entry throwing_factory)
     OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
 endforeach()
 
+# Test models as a problem library of their own.
+set(TRAJBENCH_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/test_plugins)
+trajbench_add_plugin(test_problems
+  SOURCES plugins/test_problems.cpp
+  LIBRARIES trajbench_warnings
+  OUTPUT_DIRECTORY ${TRAJBENCH_TEST_PLUGIN_DIR})
+
 add_executable(trajbench_tests
   derivative_test.cpp
   hermite_simpson_test.cpp
   loader_test.cpp
   options_test.cpp
   trajectory_test.cpp
-  metrics_test.cpp)
+  metrics_test.cpp
+  transcription_conformance_test.cpp
+  free_final_time_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
-  TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}")
-add_dependencies(trajbench_tests trajbench_problems trajbench_hermite_simpson
+  TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"
+  TRAJBENCH_TEST_PLUGIN_DIR="${TRAJBENCH_TEST_PLUGIN_DIR}")
+add_dependencies(trajbench_tests test_problems trajbench_problems trajbench_hermite_simpson
   trajbench_ipopt trajbench_linear broken_bad_abi broken_bad_build_tag
   broken_no_entry broken_throwing_factory)
 gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60)

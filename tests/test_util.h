@@ -8,11 +8,13 @@
 
 namespace trajbench::testing {
 
-// Every plugin of this build (build/lib/trajbench/plugins), loaded once.
+// Every plugin of this build (build/lib/trajbench/plugins) and the test
+// models (tests/test_models.h), loaded once.
 inline const host::Registry& BuildRegistry() {
   static const host::Registry* registry = [] {
     auto* r = new host::Registry;
     r->LoadDirectory(TRAJBENCH_PLUGIN_DIR);
+    r->LoadDirectory(TRAJBENCH_TEST_PLUGIN_DIR);
     for (const auto& f : r->failures()) {
       ADD_FAILURE() << f.path << ": " << f.reason;
     }

@@ -112,7 +112,7 @@ class Problem {
 
   // Hessian (nz * nz) with respect to z of the weighted point function
   //   mu^T f(t, x, u) + w L(t, x, u) + nu^T c(t, x, u),
-  // mu with nx entries, nu with num_path entries (null if num_path == 0).
+  // mu with nx entries, nu with num_path entries (null means all zero).
   // This is every second-order term a transcription needs at one point.
   virtual EvalStatus PointHessian(double t, const double* x, const double* u,
                                   const double* mu, double w, const double* nu,

@@ -205,6 +205,7 @@ class OcpProblem final : public Problem {
           }
           if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
           if constexpr (kNc > 0) {
+            if (nu == nullptr) return Unpack<kNz>(s, hess);
             Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
             for (int r = 0; r < kNc; ++r) {
               if (nu[r] != 0.0) s += nu[r] * c(r);

@@ -1,0 +1,240 @@
+// Every transcription of the build (every value of each of its choice
+// options) over every problem of the build plus test models that exercise
+// free final time, path constraints, time-dependent dynamics and nonlinear
+// costs: NLP dimensions, a structure fixed across evaluations, exact
+// Jacobians and Hessians against central differences (relative 1e-6), and
+// the trajectory's defect at its constraint points against the NLP's
+// constraint values.
+#include <cmath>
+#include <random>
+
+#include "test_util.h"
+#include "trajbench/derivative_check.h"
+
+namespace trajbench {
+namespace {
+
+using testing::BuildRegistry;
+
+struct Variant {
+  std::string transcription;
+  host::OptionList options;
+  std::string Name() const {
+    std::string n = transcription;
+    for (const auto& [k, v] : options) n += "_" + v;
+    for (char& c : n) {
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    }
+    return n;
+  }
+};
+
+// Every transcription with every combination of its choice options.
+std::vector<Variant> AllVariants() {
+  std::vector<Variant> out;
+  for (const auto& p : BuildRegistry().plugins()) {
+    if (p.kind != PluginKind::kTranscription) continue;
+    std::vector<Variant> partial = {{p.name, {}}};
+    for (const OptionSpec& o : p.options) {
+      if (o.choices.empty()) continue;
+      std::vector<Variant> next;
+      for (const Variant& v : partial) {
+        for (const std::string& c : o.choices) {
+          Variant w = v;
+          w.options.emplace_back(o.name, c);
+          next.push_back(w);
+        }
+      }
+      partial = next;
+    }
+    out.insert(out.end(), partial.begin(), partial.end());
+  }
+  return out;
+}
+
+// Every problem of the build, the test models (tests/test_models.h) among
+// them.
+struct ProblemCase {
+  std::string name;
+  std::shared_ptr<const Problem> problem;
+};
+
+std::vector<ProblemCase> AllProblems() {
+  std::vector<ProblemCase> out;
+  for (const std::string& name : testing::ProblemNames()) {
+    std::shared_ptr<Problem> p = host::Registry::Create<Problem>(
+        BuildRegistry().Require(PluginKind::kProblem, name), {});
+    out.push_back({name, p});
+  }
+  return out;
+}
+
+// A non-uniform grid: nothing may assume equal steps.
+Grid Stretched(int n) {
+  Grid g = Grid::Uniform(n);
+  for (double& tau : g.tau) tau = tau * tau * (3 - 2 * tau);
+  return g;
+}
+
+struct Case {
+  Variant variant;
+  ProblemCase problem;
+};
+
+class TranscriptionConformance : public ::testing::TestWithParam<Case> {
+ protected:
+  void SetUp() override {
+    const Case& c = GetParam();
+    transcription_ = host::Registry::Create<Transcription>(
+        BuildRegistry().Require(PluginKind::kTranscription,
+                                c.variant.transcription),
+        c.variant.options);
+    const ProblemInfo& info = c.problem.problem->info();
+    grid_ = Stretched(6);
+    Trajectory guess =
+        DefaultGuess(info, grid_.Times(info.initial_time, info.final_time));
+    std::string error;
+    nlp_.reset(
+        transcription_->Transcribe(*c.problem.problem, grid_, guess, &error));
+    ASSERT_NE(nlp_, nullptr) << error;
+  }
+
+  // A random point near the initial point (t_f, if free, stays positive).
+  std::vector<double> RandomPoint(std::mt19937& rng) const {
+    const NlpDims d = nlp_->dims();
+    std::vector<double> z(d.n);
+    nlp_->InitialPoint(z.data());
+    std::normal_distribution<double> noise(0.0, 0.3);
+    for (double& v : z) v += noise(rng);
+    return z;
+  }
+
+  host::Instance<Transcription> transcription_;
+  Grid grid_;
+  std::unique_ptr<TranscribedNlp> nlp_;
+};
+
+TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
+  const NlpDims d = nlp_->dims();
+  ASSERT_GT(d.n, 0);
+  std::vector<int> r1(d.nnz_jac), c1(d.nnz_jac), r2(d.nnz_jac), c2(d.nnz_jac);
+  nlp_->JacobianStructure(r1.data(), c1.data());
+  std::mt19937 rng(3);
+  std::vector<double> z = RandomPoint(rng), v(d.nnz_jac), g(d.m);
+  ASSERT_EQ(nlp_->EvalJacobian(z.data(), v.data()), EvalStatus::kOk)
+      << nlp_->last_error();
+  ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
+  nlp_->JacobianStructure(r2.data(), c2.data());
+  EXPECT_EQ(r1, r2);
+  EXPECT_EQ(c1, c2);
+  for (int k = 0; k < d.nnz_jac; ++k) {
+    ASSERT_TRUE(r1[k] >= 0 && r1[k] < d.m && c1[k] >= 0 && c1[k] < d.n) << k;
+  }
+  if (nlp_->has_hessian()) {
+    std::vector<int> hr(d.nnz_hess), hc(d.nnz_hess);
+    nlp_->HessianStructure(hr.data(), hc.data());
+    for (int k = 0; k < d.nnz_hess; ++k) {
+      ASSERT_TRUE(hr[k] >= hc[k] && hr[k] < d.n && hc[k] >= 0) << k;
+    }
+  }
+  std::vector<double> zl(d.n), zu(d.n), gl(d.m), gu(d.m);
+  nlp_->Bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  for (int i = 0; i < d.n; ++i) EXPECT_LE(zl[i], zu[i]) << i;
+  for (int i = 0; i < d.m; ++i) EXPECT_LE(gl[i], gu[i]) << i;
+}
+
+TEST_P(TranscriptionConformance, DerivativesMatchCentralDifferences) {
+  const NlpDims d = nlp_->dims();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int trial = 0; trial < 3; ++trial) {
+    std::vector<double> z = RandomPoint(rng), lambda(d.m);
+    for (double& v : lambda) v = noise(rng);
+    DerivativeCheckReport r =
+        CheckNlpDerivatives(*nlp_, z, 0.5 + trial, lambda);
+    EXPECT_TRUE(r.ok) << "trial " << trial << ": " << r.Summary();
+  }
+}
+
+// The rate defect x'(t_j) - f(t_j, x(t_j), u(t_j)) that the harness
+// measures at the constraint times, against the NLP's own defect rows:
+// one-step rules give D / h (Euler, midpoint) and 2 D / h (trapezoid: the
+// quadratic's end slope); separated Hermite-Simpson gives 3 D / (2h) once
+// the midpoint rows hold (set here by construction), D the Simpson row.
+TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
+  const Case& c = GetParam();
+  const std::string& name = c.variant.transcription;
+  double factor = 0;
+  int blocks_per_interval = 1;
+  std::string rule;
+  for (const auto& [k, v] : c.variant.options) {
+    if (k == "rule") rule = v;
+  }
+  if (name == "hermite-simpson") {
+    factor = 1.5;
+    blocks_per_interval = 2;
+  } else if (name == "direct-transcription") {
+    factor = rule == "trapezoid" ? 2.0 : 1.0;
+  } else {
+    GTEST_SKIP() << "no defect relation stated for " << name;
+  }
+  const ProblemInfo& info = c.problem.problem->info();
+  const int nx = info.nx(), nu = info.nu(), w = nx + nu;
+  std::mt19937 rng(11);
+  std::vector<double> z = RandomPoint(rng);
+  if (name == "hermite-simpson") {
+    // Put every midpoint state on the cubic: x_c = (x_a + x_b)/2 + h/8 (f_a -
+    // f_b).
+    Trajectory tr;
+    ASSERT_EQ(nlp_->ToTrajectory(z.data(), &tr), EvalStatus::kOk);
+    for (int k = 0; k < grid_.intervals(); ++k) {
+      tr.State(0.5 * (tr.t[k] + tr.t[k + 1]), &z[(2 * k + 1) * w]);
+    }
+  }
+  Trajectory tr;
+  ASSERT_EQ(nlp_->ToTrajectory(z.data(), &tr), EvalStatus::kOk)
+      << nlp_->last_error();
+  ASSERT_EQ(tr.Validate(), "");
+  ASSERT_EQ(static_cast<int>(tr.constraint_times.size()), grid_.intervals());
+  std::vector<double> g(nlp_->dims().m);
+  ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
+  std::vector<double> x(nx), xd(nx), u(nu), f(nx);
+  for (int j = 0; j < grid_.intervals(); ++j) {
+    const double t = tr.constraint_times[j];
+    tr.State(t, x.data());
+    tr.StateRate(t, xd.data());
+    tr.Control(t, u.data());
+    ASSERT_EQ(
+        c.problem.problem->Dynamics(t, x.data(), u.data(), f.data(), nullptr),
+        EvalStatus::kOk);
+    const double h = tr.t[j + 1] - tr.t[j];
+    for (int i = 0; i < nx; ++i) {
+      const double expected = factor * g[j * blocks_per_interval * nx + i] / h;
+      EXPECT_NEAR(xd[i] - f[i], expected,
+                  1e-9 * std::max(1.0, std::abs(expected)))
+          << "interval " << j << ", state " << i;
+    }
+  }
+}
+
+std::vector<Case> AllCases() {
+  std::vector<Case> out;
+  for (const Variant& v : AllVariants()) {
+    for (const ProblemCase& p : AllProblems()) out.push_back({v, p});
+  }
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllTranscriptions, TranscriptionConformance,
+                         ::testing::ValuesIn(AllCases()), [](const auto& info) {
+                           std::string n = info.param.variant.Name() + "__" +
+                                           info.param.problem.name;
+                           for (char& c : n) {
+                             if (!std::isalnum(static_cast<unsigned char>(c)))
+                               c = '_';
+                           }
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace trajbench
