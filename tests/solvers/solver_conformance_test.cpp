@@ -403,6 +403,10 @@ std::vector<Variant> Variants() {
                               "LN_COBYLA", "LD_LBFGS"}) {
         v.push_back({p.name, {{"algorithm", alg}}, p.name + "_" + alg});
       }
+    } else if (p.name == "gradient-descent") {
+      v.push_back({p.name, {}, p.name});
+      v.push_back(
+          {p.name, {{"step_rule", "barzilai-borwein"}}, "gradient_descent_bb"});
     } else if (p.name == "newton") {
       v.push_back({p.name, {}, "newton_exact"});
       v.push_back({p.name, {{"hessian", "gauss-newton"}}, "newton_gn"});

@@ -310,7 +310,9 @@ double ProjectedGradientNorm(const Eigen::VectorXd& z,
 LineSearchResult ProjectedArmijo(Subproblem& phi_fn, const Eigen::VectorXd& p,
                                  const Eigen::VectorXd& grad, double alpha0,
                                  double c1, double beta, Eigen::VectorXd* z,
-                                 double* phi, Eigen::VectorXd* trial) {
+                                 double* phi, Eigen::VectorXd* trial,
+                                 double phi_ref) {
+  const double reference = std::isnan(phi_ref) ? *phi : phi_ref;
   LineSearchResult r;
   const double scale = std::max(1.0, z->lpNorm<Eigen::Infinity>());
   double alpha = alpha0;
@@ -332,7 +334,7 @@ LineSearchResult ProjectedArmijo(Subproblem& phi_fn, const Eigen::VectorXd& p,
       ++r.eval_errors;
       continue;
     }
-    bool accept = value <= *phi + c1 * decrease;
+    bool accept = value <= reference + c1 * decrease;
     if (!accept &&
         std::abs(value - *phi) <= 1e3 * std::numeric_limits<double>::epsilon() *
                                       std::max(1.0, std::abs(*phi))) {

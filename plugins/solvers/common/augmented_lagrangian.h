@@ -47,6 +47,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -201,7 +202,9 @@ double ProjectedGradientNorm(const Eigen::VectorXd& z,
 // its slope instead, with the approximate Wolfe conditions of Hager and
 // Zhang (SIAM J. Optim. 16, 2005, section 4): sigma g^T s <= g_t^T s <=
 // (2 delta - 1) g^T s, s = z(alpha) - z, delta = 0.1, sigma = 0.9.
-// On success *z, *phi hold the new point.
+// phi_ref, if given, replaces phi(z) on the right of the Armijo test (the
+// nonmonotone rule of Grippo, Lampariello and Lucidi 1986: the largest phi
+// of the last few iterates). On success *z, *phi hold the new point.
 struct LineSearchResult {
   InnerStop stop = InnerStop::kConverged;  // kConverged = a step was taken.
   double alpha = 0.0;
@@ -210,7 +213,8 @@ struct LineSearchResult {
 LineSearchResult ProjectedArmijo(Subproblem& phi_fn, const Eigen::VectorXd& p,
                                  const Eigen::VectorXd& grad, double alpha0,
                                  double c1, double beta, Eigen::VectorXd* z,
-                                 double* phi, Eigen::VectorXd* trial);
+                                 double* phi, Eigen::VectorXd* trial,
+                                 double phi_ref = NAN);
 
 // Runs the method of multipliers with `inner` from nlp.InitialPoint(),
 // filling *result (status, point, iterations = inner steps in total, one

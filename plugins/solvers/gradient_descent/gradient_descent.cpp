@@ -8,6 +8,8 @@
 // plugins/solvers/common/augmented_lagrangian.h, so that they hold to
 // SolveSettings::feasibility_tolerance.
 #include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include "augmented_lagrangian.h"
 #include "trajbench/plugin.h"
@@ -17,8 +19,13 @@ namespace {
 
 class Descent final : public al::InnerSolver {
  public:
-  Descent(double c1, double beta, double initial_step, double step_growth)
-      : c1_(c1), beta_(beta), step_growth_(step_growth), alpha_(initial_step) {}
+  Descent(double c1, double beta, double initial_step, double step_growth,
+          bool barzilai_borwein)
+      : c1_(c1),
+        beta_(beta),
+        step_growth_(step_growth),
+        alpha_(initial_step),
+        bb_(barzilai_borwein) {}
 
   al::InnerResult Minimize(al::Subproblem& phi_fn, Eigen::VectorXd* z,
                            double omega, int max_iterations,
@@ -27,6 +34,7 @@ class Descent final : public al::InnerSolver {
     const int n = phi_fn.n();
     grad_.resize(n);
     trial_.resize(n);
+    recent_.clear();
     double phi = 0.0;
     EvalStatus s = phi_fn.Gradient(z->data(), &phi, grad_.data());
     if (s != EvalStatus::kOk) {
@@ -51,9 +59,26 @@ class Descent final : public al::InnerSolver {
         return r;
       }
       // p = -grad phi: steepest descent.
-      al::LineSearchResult ls =
-          al::ProjectedArmijo(phi_fn, -grad_, grad_, alpha_ * step_growth_, c1_,
-                              beta_, z, &phi, &trial_);
+      double alpha0 = alpha_ * step_growth_;
+      double phi_ref = NAN;
+      if (bb_) {
+        // Barzilai and Borwein (1988): alpha = s^T s / s^T y from the last
+        // step, with the nonmonotone Armijo test of Grippo et al. over the
+        // last kMemory values (Raydan 1997; Birgin, Martinez and Raydan's
+        // spectral projected gradient, 2000).
+        if (r.iterations > 0) {
+          const double sy = (*z - z_prev_).dot(grad_ - grad_prev_);
+          const double ss = (*z - z_prev_).squaredNorm();
+          alpha0 = sy > 0 ? std::clamp(ss / sy, 1e-30, 1e30) : alpha_;
+        }
+        recent_.push_back(phi);
+        if (recent_.size() > kMemory) recent_.erase(recent_.begin());
+        phi_ref = *std::max_element(recent_.begin(), recent_.end());
+        z_prev_ = *z;
+        grad_prev_ = grad_;
+      }
+      al::LineSearchResult ls = al::ProjectedArmijo(
+          phi_fn, -grad_, grad_, alpha0, c1_, beta_, z, &phi, &trial_, phi_ref);
       if (ls.stop != al::InnerStop::kConverged) {
         r.stop = ls.stop;
         r.message = phi_fn.error();
@@ -72,10 +97,13 @@ class Descent final : public al::InnerSolver {
   }
 
  private:
+  static constexpr size_t kMemory = 10;
   double c1_, beta_, step_growth_;
   // The last accepted step; the next search starts at step_growth times it.
   double alpha_;
-  Eigen::VectorXd grad_, trial_;
+  bool bb_;
+  Eigen::VectorXd grad_, trial_, z_prev_, grad_prev_;
+  std::vector<double> recent_;
 };
 
 class GradientDescent final : public SolverBase {
@@ -106,6 +134,14 @@ class GradientDescent final : public SolverBase {
                          "1",
                          "the first line search's trial step",
                          {}});
+    m.options.push_back({"step_rule",
+                         OptionType::kString,
+                         "backtracking",
+                         "backtracking: the lecture's loop (Armijo from a "
+                         "trial step that grows by step_growth); "
+                         "barzilai-borwein: BB trial steps with a "
+                         "nonmonotone Armijo test (spectral gradient)",
+                         {"backtracking", "barzilai-borwein"}});
     m.options.push_back({"step_growth",
                          OptionType::kDouble,
                          "2",
@@ -141,7 +177,8 @@ class GradientDescent final : public SolverBase {
         options_.GetDouble("armijo_c1"),
         options_.GetDouble("backtracking_factor"),
         options_.GetDouble("initial_step") / options_.GetDouble("step_growth"),
-        options_.GetDouble("step_growth"));
+        options_.GetDouble("step_growth"),
+        options_.GetString("step_rule") == "barzilai-borwein");
     al::Solve(nlp, settings, al_, descent, result);
   }
 
