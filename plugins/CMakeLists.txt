@@ -1,5 +1,6 @@
 add_subdirectory(transcriptions/common)
 add_subdirectory(transcriptions/hermite_simpson)
 add_subdirectory(transcriptions/direct_transcription)
+add_subdirectory(transcriptions/multiple_shooting)
 add_subdirectory(solvers/ipopt)
 add_subdirectory(initializers/linear)

@@ -33,10 +33,11 @@ target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"
   TRAJBENCH_TEST_PLUGIN_DIR="${TRAJBENCH_TEST_PLUGIN_DIR}")
-add_dependencies(trajbench_tests test_problems trajbench_problems trajbench_hermite_simpson
-  trajbench_ipopt trajbench_linear broken_bad_abi broken_bad_build_tag
-  broken_no_entry broken_throwing_factory)
-gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60)
+# Every plugin of the tree is built before the tests run (they enumerate
+# them at run time).
+get_property(all_plugins GLOBAL PROPERTY TRAJBENCH_PLUGIN_TARGETS)
+add_dependencies(trajbench_tests ${all_plugins})
+gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST)
 
 add_test(NAME cli_errors
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:trajbench>)

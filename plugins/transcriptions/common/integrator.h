@@ -1,0 +1,91 @@
+// One shooting segment: M substeps of a Runge-Kutta method over
+// [t_a, t_b] = [t_0 + tau_a S, t_0 + tau_b S], S = t_f - t_0, with the
+// control linear from u_a at t_a to u_b at t_b, and the running cost
+// integrated alongside (q' = L, the same stages). With its exact first
+// derivatives with respect to q = (x_a, u_a, u_b, S): forward sensitivities
+// through every stage (the lecture's dx/du, here per segment).
+//
+// Methods (Butcher tableaus; Hairer, Norsett and Wanner, vol. I, II.1 and
+// II.7; Hairer and Wanner vol. II, IV.3):
+//   euler-forward      explicit, order 1
+//   rk4                classic explicit, order 4
+//   euler-backward     implicit (Radau IA-like one stage), order 1
+//   implicit-midpoint  implicit (Gauss, one stage), order 2
+// The implicit stage equations k = f(t_i, x + h a k, u_i) are solved by
+// Newton's method with the exact Jacobian until ||residual||_inf <=
+// newton_tolerance * (1 + ||k||_inf), at most newton_max_iterations; a step
+// that does not converge is an evaluation error (a message with the time).
+// Implicit-stage sensitivities come from the implicit function theorem,
+// (I - h a J_x) dk = J_x dx + J_u du + J_t dt.
+//
+// A workspace object: not thread-safe; allocates only when constructed.
+#ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
+#define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
+
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "trajbench/problem.h"
+
+namespace trajbench::shooting {
+
+enum class Method { kEulerForward, kRk4, kEulerBackward, kImplicitMidpoint };
+Method ParseMethod(const std::string& name);  // Throws for an unknown name.
+inline const std::vector<std::string>& MethodNames() {
+  static const std::vector<std::string> names = {
+      "euler-forward", "rk4", "euler-backward", "implicit-midpoint"};
+  return names;
+}
+
+using RowMatrix =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct SegmentOutput {
+  Eigen::VectorXd x;  // x(t_b), nx.
+  double cost = 0.0;  // int_{t_a}^{t_b} L dt by the method's quadrature.
+  // d x(t_b) / dq, nx x nq, and d cost / dq, nq; q = (x_a, u_a, u_b, S).
+  Eigen::MatrixXd dx;
+  Eigen::RowVectorXd dcost;
+  // Every substep's start time and state, then the end (M + 1 entries),
+  // for the trajectory.
+  std::vector<double> times;
+  std::vector<Eigen::VectorXd> states;
+};
+
+class SegmentIntegrator {
+ public:
+  SegmentIntegrator(const Problem& problem, Method method, int substeps,
+                    double newton_tolerance, int newton_max_iterations);
+
+  int nq() const { return nq_; }
+  // Integrates one segment. derivatives: also fill dx and dcost.
+  EvalStatus Integrate(double t0, double span, double tau_a, double tau_b,
+                       const double* xa, const double* ua, const double* ub,
+                       bool derivatives, SegmentOutput* out,
+                       std::string* error);
+
+ private:
+  EvalStatus F(double t, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+               bool jac, std::string* error);
+
+  const Problem& problem_;
+  int nx_, nu_, nz_, nq_, substeps_, stages_;
+  double newton_tol_;
+  int newton_max_;
+  bool implicit_;
+  Eigen::MatrixXd a_;
+  Eigen::VectorXd b_, c_;
+  // Workspace.
+  Eigen::VectorXd f_, fjac_flat_, l_grad_, x_, xi_, ui_, sum_k_;
+  RowMatrix jac_;
+  std::vector<Eigen::VectorXd> k_;
+  std::vector<Eigen::MatrixXd> dk_;
+  Eigen::MatrixXd X_, dxi_, dui_, rhs_, newton_m_;
+  Eigen::RowVectorXd dti_, dh_, dl_;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
+};
+
+}  // namespace trajbench::shooting
+
+#endif  // TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_

@@ -1,0 +1,95 @@
+// What the shooting transcriptions share besides the integrator: options,
+// and the trajectory of the integrator's own steps.
+#ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_
+#define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_
+
+#include <string>
+#include <vector>
+
+#include "integrator.h"
+#include "trajbench/options.h"
+#include "trajbench/problem.h"
+
+namespace trajbench::shooting {
+
+inline std::vector<OptionSpec> ShootingOptions() {
+  return {
+      {"integrator", OptionType::kString, "rk4",
+       "one-step method of the simulation", MethodNames()},
+      {"substeps",
+       OptionType::kInt,
+       "1",
+       "integrator steps per mesh interval",
+       {}},
+      {"newton_tolerance",
+       OptionType::kDouble,
+       "1e-12",
+       "implicit steps: ||k - f|| <= tol (1 + ||k||)",
+       {}},
+      {"newton_max_iterations",
+       OptionType::kInt,
+       "25",
+       "implicit steps: Newton iterations before the step fails",
+       {}},
+  };
+}
+
+struct ShootingConfig {
+  Method method;
+  int substeps;
+  double newton_tolerance;
+  int newton_max_iterations;
+  explicit ShootingConfig(const Options& o)
+      : method(ParseMethod(o.GetString("integrator"))),
+        substeps(o.GetInt("substeps")),
+        newton_tolerance(o.GetDouble("newton_tolerance")),
+        newton_max_iterations(o.GetInt("newton_max_iterations")) {
+    if (substeps < 1) throw OptionError("substeps must be at least 1");
+  }
+};
+
+// Appends one segment's steps (all but its end) to a trajectory whose
+// controls are linear from ua to ub over the segment.
+inline void AppendSegment(const SegmentOutput& seg, const double* ua,
+                          const double* ub, Trajectory* tr) {
+  const int nu = tr->nu;
+  const size_t M = seg.times.size() - 1;
+  for (size_t j = 0; j < M; ++j) {
+    const double theta = static_cast<double>(j) / M;
+    tr->t.push_back(seg.times[j]);
+    tr->x.insert(tr->x.end(), seg.states[j].data(),
+                 seg.states[j].data() + tr->nx);
+    for (int i = 0; i < nu; ++i)
+      tr->u.push_back((1 - theta) * ua[i] + theta * ub[i]);
+  }
+}
+
+// Sets the interpolants of the integrator's steps and x' = f at the knots:
+// cubic Hermite for the methods of order >= 2, linear (the Euler polygon)
+// otherwise. The dynamics hold by integration: there are no constraint
+// times of the dynamics (continuity is measured by resim_error).
+inline EvalStatus FinishStepTrajectory(const Problem& problem, Method method,
+                                       Trajectory* tr, std::string* error) {
+  const int nx = tr->nx, nu = tr->nu;
+  tr->control_interpolation = ControlInterpolation::kLinear;
+  const bool high =
+      method == Method::kRk4 || method == Method::kImplicitMidpoint;
+  tr->state_interpolation =
+      high ? StateInterpolation::kCubicHermite : StateInterpolation::kLinear;
+  tr->left_limits = method == Method::kEulerBackward;
+  if (!high) return EvalStatus::kOk;
+  tr->xdot.resize(tr->x.size());
+  for (int k = 0; k < tr->num_knots(); ++k) {
+    EvalStatus s = problem.Dynamics(tr->t[k], &tr->x[k * nx], &tr->u[k * nu],
+                                    &tr->xdot[k * nx], nullptr);
+    if (s != EvalStatus::kOk) {
+      *error = problem.last_error();
+      return s;
+    }
+  }
+  return EvalStatus::kOk;
+}
+
+}  // namespace trajbench::shooting
+
+#endif  // TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_

@@ -1,0 +1,334 @@
+// Multiple shooting (Bock and Plitt 1984; the lecture's "Direct shooting"
+// with the horizon split into segments): the states at the segment starts
+// and the controls at the knots are the variables, z = (x_0, u_0, ..., x_N,
+// u_N) (then t_f if free); each segment is simulated from its own x_k with
+// the control linear from u_k to u_{k+1}, M substeps of the chosen
+// integrator, and the continuity conditions
+//
+//   x_{k+1} - Phi_k(x_k, u_k, u_{k+1}, S) = 0
+//
+// tie them together. The running cost is integrated with the same stages.
+// Path constraints and bounds hold at the knots. Jacobians are exact: the
+// sensitivities of Phi_k through every stage (../common/integrator.h). The
+// NLP has no Hessian (exact second-order sensitivities are not implemented):
+// solvers approximate it (Ipopt switches to limited-memory BFGS, and
+// records that it did).
+#include <cstring>
+
+#include "shooting_common.h"
+#include "trajbench/plugin.h"
+
+namespace trajbench {
+namespace {
+
+using shooting::SegmentIntegrator;
+using shooting::SegmentOutput;
+using shooting::ShootingConfig;
+
+class MultipleShootingNlp final : public TranscribedNlp {
+ public:
+  MultipleShootingNlp(const Problem& problem, const Grid& grid,
+                      const Trajectory& guess, const ShootingConfig& config)
+      : problem_(problem),
+        info_(problem.info()),
+        config_(config),
+        tau_(grid.tau),
+        integrator_(problem, config.method, config.substeps,
+                    config.newton_tolerance, config.newton_max_iterations) {
+    nx_ = info_.nx();
+    nu_ = info_.nu();
+    nc_ = info_.num_path;
+    w_ = nx_ + nu_;
+    N_ = grid.intervals();
+    free_ = info_.free_final_time;
+    t0_ = info_.initial_time;
+    dims_.n = (N_ + 1) * w_ + (free_ ? 1 : 0);
+    dims_.m = N_ * nx_ + (N_ + 1) * nc_;
+    dims_.nnz_jac = N_ * nx_ * (2 * w_ + (free_ ? 1 : 0)) +
+                    (N_ + 1) * nc_ * (w_ + (free_ ? 1 : 0));
+    dims_.nnz_hess = 0;
+    segments_.resize(N_);
+    z0_.assign(dims_.n, 0.0);
+    const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
+    for (int k = 0; k <= N_; ++k) {
+      guess.State(g0 + tau_[k] * gspan, &z0_[k * w_]);
+      guess.Control(g0 + tau_[k] * gspan, &z0_[k * w_ + nx_]);
+    }
+    if (free_) z0_[T()] = guess.final_time();
+    c_.resize(std::max(1, nc_));
+    cjac_.resize(std::max(1, nc_ * (w_ + 1)));
+    tg_.resize(nx_ + 1);
+    last_z_.assign(dims_.n, NAN);
+  }
+
+  NlpDims dims() const noexcept override { return dims_; }
+
+  void Bounds(double* zl, double* zu, double* gl,
+              double* gu) const noexcept override {
+    for (int k = 0; k <= N_; ++k) {
+      for (int i = 0; i < nx_; ++i) {
+        double lo = info_.x_lower[i], hi = info_.x_upper[i];
+        if (k == 0)
+          lo = std::max(lo, info_.x0_lower[i]),
+          hi = std::min(hi, info_.x0_upper[i]);
+        if (k == N_)
+          lo = std::max(lo, info_.xf_lower[i]),
+          hi = std::min(hi, info_.xf_upper[i]);
+        zl[k * w_ + i] = lo;
+        zu[k * w_ + i] = hi;
+      }
+      for (int j = 0; j < nu_; ++j) {
+        zl[k * w_ + nx_ + j] = info_.u_lower[j];
+        zu[k * w_ + nx_ + j] = info_.u_upper[j];
+      }
+    }
+    if (free_) {
+      zl[T()] = info_.final_time_min;
+      zu[T()] = info_.final_time_max;
+    }
+    std::fill(gl, gl + N_ * nx_, 0.0);
+    std::fill(gu, gu + N_ * nx_, 0.0);
+    std::fill(gl + N_ * nx_, gl + dims_.m, -kInfinity);
+    std::fill(gu + N_ * nx_, gu + dims_.m, 0.0);
+  }
+
+  void InitialPoint(double* z) const noexcept override {
+    std::copy(z0_.begin(), z0_.end(), z);
+  }
+
+  void JacobianStructure(int* rows, int* cols) const noexcept override {
+    int e = 0;
+    for (int k = 0; k < N_; ++k) {
+      for (int i = 0; i < nx_; ++i) {
+        for (int p = k; p <= k + 1; ++p) {
+          for (int j = 0; j < w_; ++j) {
+            rows[e] = k * nx_ + i;
+            cols[e++] = p * w_ + j;
+          }
+        }
+        if (free_) {
+          rows[e] = k * nx_ + i;
+          cols[e++] = T();
+        }
+      }
+    }
+    for (int k = 0; k <= N_; ++k) {
+      for (int r = 0; r < nc_; ++r) {
+        for (int j = 0; j < w_; ++j) {
+          rows[e] = PathRow(k) + r;
+          cols[e++] = k * w_ + j;
+        }
+        if (free_) {
+          rows[e] = PathRow(k) + r;
+          cols[e++] = T();
+        }
+      }
+    }
+  }
+
+  bool has_hessian() const noexcept override { return false; }
+  void HessianStructure(int*, int*) const noexcept override {}
+
+  EvalStatus EvalF(const double* z, double* f) noexcept override {
+    EvalStatus s = Simulate(z, false);
+    if (s != EvalStatus::kOk) return s;
+    double sum = 0;
+    for (const SegmentOutput& seg : segments_) sum += seg.cost;
+    double phi;
+    s = problem_.TerminalCost(t0_ + Span(z), z + N_ * w_, &phi, nullptr);
+    if (s != EvalStatus::kOk) return Fail(s);
+    *f = sum + phi;
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalGradF(const double* z, double* g) noexcept override {
+    EvalStatus s = Simulate(z, true);
+    if (s != EvalStatus::kOk) return s;
+    std::fill(g, g + dims_.n, 0.0);
+    for (int k = 0; k < N_; ++k) {
+      const Eigen::RowVectorXd& d = segments_[k].dcost;
+      for (int i = 0; i < nx_; ++i) g[k * w_ + i] += d(i);
+      for (int j = 0; j < nu_; ++j) {
+        g[k * w_ + nx_ + j] += d(nx_ + j);
+        g[(k + 1) * w_ + nx_ + j] += d(nx_ + nu_ + j);
+      }
+      if (free_) g[T()] += d(nx_ + 2 * nu_);
+    }
+    double phi;
+    s = problem_.TerminalCost(t0_ + Span(z), z + N_ * w_, &phi, tg_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    for (int i = 0; i < nx_; ++i) g[N_ * w_ + i] += tg_[i];
+    if (free_) g[T()] += tg_[nx_];
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalG(const double* z, double* g) noexcept override {
+    EvalStatus s = Simulate(z, false);
+    if (s != EvalStatus::kOk) return s;
+    for (int k = 0; k < N_; ++k) {
+      for (int i = 0; i < nx_; ++i) {
+        g[k * nx_ + i] = z[(k + 1) * w_ + i] - segments_[k].x(i);
+      }
+    }
+    for (int k = 0; k <= N_ && nc_ > 0; ++k) {
+      s = problem_.PathConstraints(KnotTime(z, k), z + k * w_, z + k * w_ + nx_,
+                                   g + PathRow(k), nullptr);
+      if (s != EvalStatus::kOk) return Fail(s);
+    }
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalJacobian(const double* z, double* v) noexcept override {
+    EvalStatus s = Simulate(z, true);
+    if (s != EvalStatus::kOk) return s;
+    int e = 0;
+    for (int k = 0; k < N_; ++k) {
+      const Eigen::MatrixXd& D =
+          segments_[k].dx;  // d Phi_k / d(x_k, u_k, u_k+1, S).
+      for (int i = 0; i < nx_; ++i) {
+        for (int j = 0; j < nx_; ++j) v[e++] = -D(i, j);
+        for (int j = 0; j < nu_; ++j) v[e++] = -D(i, nx_ + j);
+        for (int j = 0; j < nx_; ++j) v[e++] = i == j ? 1.0 : 0.0;
+        for (int j = 0; j < nu_; ++j) v[e++] = -D(i, nx_ + nu_ + j);
+        if (free_) v[e++] = -D(i, nx_ + 2 * nu_);
+      }
+    }
+    const int nz = w_ + 1;
+    for (int k = 0; k <= N_; ++k) {
+      if (nc_ == 0) break;
+      s = problem_.PathConstraints(KnotTime(z, k), z + k * w_, z + k * w_ + nx_,
+                                   c_.data(), cjac_.data());
+      if (s != EvalStatus::kOk) return Fail(s);
+      for (int r = 0; r < nc_; ++r) {
+        for (int j = 0; j < w_; ++j) v[e++] = cjac_[r * nz + j];
+        if (free_) v[e++] = tau_[k] * cjac_[r * nz + w_];
+      }
+    }
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalHessian(const double*, double, const double*,
+                         double*) noexcept override {
+    error_ = "multiple-shooting provides no Hessian";
+    return EvalStatus::kFatal;
+  }
+
+  const char* last_error() const noexcept override { return error_.c_str(); }
+
+  EvalStatus ToTrajectory(const double* z,
+                          Trajectory* out) const noexcept override {
+    try {
+      // Re-integrate from each segment start (a copy of the integrator: this
+      // method is const and must not disturb the evaluation cache).
+      SegmentIntegrator integrator(problem_, config_.method, config_.substeps,
+                                   config_.newton_tolerance,
+                                   config_.newton_max_iterations);
+      SegmentOutput seg;
+      Trajectory& tr = *out;
+      tr = Trajectory{};
+      tr.nx = nx_;
+      tr.nu = nu_;
+      const double span = Span(z);
+      for (int k = 0; k < N_; ++k) {
+        EvalStatus s = integrator.Integrate(
+            t0_, span, tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
+            z + (k + 1) * w_ + nx_, false, &seg, &error_);
+        if (s != EvalStatus::kOk) return s;
+        shooting::AppendSegment(seg, z + k * w_ + nx_, z + (k + 1) * w_ + nx_,
+                                &tr);
+      }
+      tr.t.push_back(t0_ + span);
+      tr.x.insert(tr.x.end(), z + N_ * w_, z + N_ * w_ + nx_);
+      tr.u.insert(tr.u.end(), z + N_ * w_ + nx_, z + (N_ + 1) * w_);
+      return shooting::FinishStepTrajectory(problem_, config_.method, &tr,
+                                            &error_);
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      return EvalStatus::kFatal;
+    }
+  }
+
+ private:
+  int T() const { return (N_ + 1) * w_; }
+  int PathRow(int k) const { return N_ * nx_ + k * nc_; }
+  double Span(const double* z) const {
+    return free_ ? z[T()] - t0_ : info_.final_time - t0_;
+  }
+  double KnotTime(const double* z, int k) const {
+    return t0_ + tau_[k] * Span(z);
+  }
+  EvalStatus Fail(EvalStatus s) {
+    error_ = problem_.last_error();
+    return s;
+  }
+
+  // Integrates every segment at z, once per point (Ipopt asks for f, g and
+  // their derivatives at the same point).
+  EvalStatus Simulate(const double* z, bool derivatives) {
+    const bool same =
+        std::memcmp(z, last_z_.data(), sizeof(double) * dims_.n) == 0;
+    if (same && (have_derivatives_ || !derivatives)) return EvalStatus::kOk;
+    const double span = Span(z);
+    for (int k = 0; k < N_; ++k) {
+      EvalStatus s = integrator_.Integrate(
+          t0_, span, tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
+          z + (k + 1) * w_ + nx_, derivatives, &segments_[k], &error_);
+      if (s != EvalStatus::kOk) {
+        std::fill(last_z_.begin(), last_z_.end(), NAN);
+        return s;
+      }
+    }
+    std::copy(z, z + dims_.n, last_z_.begin());
+    have_derivatives_ = derivatives;
+    return EvalStatus::kOk;
+  }
+
+  const Problem& problem_;
+  const ProblemInfo& info_;
+  ShootingConfig config_;
+  std::vector<double> tau_;
+  SegmentIntegrator integrator_;
+  int nx_, nu_, nc_, w_, N_;
+  bool free_;
+  double t0_;
+  NlpDims dims_;
+  std::vector<double> z0_, c_, cjac_, tg_, last_z_;
+  bool have_derivatives_ = false;
+  std::vector<SegmentOutput> segments_;
+  mutable std::string error_;
+};
+
+class MultipleShooting final : public TranscriptionBase {
+ public:
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "multiple-shooting";
+    m.version = "1.0";
+    m.description =
+        "multiple shooting: segment start states and knot controls (linear), "
+        "continuity constraints; Euler, RK4, backward Euler, implicit midpoint";
+    m.capabilities =
+        kSupportsPathConstraints | kSupportsBounds | kSupportsFreeFinalTime;
+    m.options = shooting::ShootingOptions();
+    return m;
+  }
+  explicit MultipleShooting(const Options& o) : config_(o) {}
+
+ protected:
+  std::unique_ptr<TranscribedNlp> DoTranscribe(
+      const Problem& problem, const Grid& grid,
+      const Trajectory& guess) override {
+    std::string bad = grid.Validate();
+    if (bad.empty()) bad = guess.Validate();
+    if (!bad.empty()) throw std::invalid_argument(bad);
+    return std::make_unique<MultipleShootingNlp>(problem, grid, guess, config_);
+  }
+
+ private:
+  ShootingConfig config_;
+};
+
+}  // namespace
+}  // namespace trajbench
+
+TRAJBENCH_PLUGIN(trajbench::MultipleShooting);
