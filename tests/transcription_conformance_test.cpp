@@ -90,6 +90,15 @@ class TranscriptionConformance : public ::testing::TestWithParam<Case> {
                                 c.variant.transcription),
         c.variant.options);
     const ProblemInfo& info = c.problem.problem->info();
+    const auto& rec = BuildRegistry().Require(PluginKind::kTranscription,
+                                              c.variant.transcription);
+    if (rec.capabilities & kNeedsFixedInitialState) {
+      for (int i = 0; i < info.nx(); ++i) {
+        if (info.x0_lower[i] != info.x0_upper[i]) {
+          GTEST_SKIP() << rec.name << " needs a fixed initial state";
+        }
+      }
+    }
     grid_ = Stretched(6);
     Trajectory guess =
         DefaultGuess(info, grid_.Times(info.initial_time, info.final_time));

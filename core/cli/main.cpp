@@ -32,6 +32,7 @@ std::string Capabilities(uint64_t c) {
   add(trajbench::kNeedsExactHessian, "needs-exact-hessian");
   add(trajbench::kNeedsDenseDerivatives, "dense");
   add(trajbench::kProvidesHessian, "provides-hessian");
+  add(trajbench::kNeedsFixedInitialState, "needs-fixed-x0");
   return s.empty() ? "-" : s;
 }
 

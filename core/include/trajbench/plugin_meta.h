@@ -27,9 +27,10 @@ enum Capability : uint64_t {
   kSupportsFreeFinalTime = 1u << 0,
   kSupportsPathConstraints = 1u << 1,
   kSupportsBounds = 1u << 2,
-  kNeedsExactHessian = 1u << 3,      // Solver: fails without a Hessian.
-  kNeedsDenseDerivatives = 1u << 4,  // Solver: densifies Jacobians.
-  kProvidesHessian = 1u << 5,        // Transcription: exact Hessians.
+  kNeedsExactHessian = 1u << 3,       // Solver: fails without a Hessian.
+  kNeedsDenseDerivatives = 1u << 4,   // Solver: densifies Jacobians.
+  kProvidesHessian = 1u << 5,         // Transcription: exact Hessians.
+  kNeedsFixedInitialState = 1u << 6,  // Transcription: x(t_0) fully fixed.
 };
 
 // The reason an extra option is invalid, or empty if it is valid.

@@ -168,6 +168,14 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
         !(trans_rec.capabilities & kSupportsPathConstraints)) {
       return skip(Describe(trans_rec) + " does not support path constraints");
     }
+    if (trans_rec.capabilities & kNeedsFixedInitialState) {
+      for (int i = 0; i < info.nx(); ++i) {
+        if (info.x0_lower[i] != info.x0_upper[i]) {
+          return skip(Describe(trans_rec) + " needs a fixed initial state (" +
+                      info.state_names[i] + "(t_0) is free)");
+        }
+      }
+    }
     if ((solver_rec.capabilities & kNeedsExactHessian) &&
         !(trans_rec.capabilities & kProvidesHessian)) {
       return skip(Describe(solver_rec) + " needs an exact Hessian, which " +

@@ -1,0 +1,411 @@
+// Single shooting (the lecture's "Direct shooting"): the controls at the
+// knots are the only variables, z = (u_0, ..., u_N) (then t_f if free), with
+// u(t) linear between knots; the states are simulated forward from the fixed
+// x(t_0) with the chosen integrator (M substeps per interval):
+//
+//   G_k(x, u) = x_{k+1} - Phi_k(x_k, u_k, u_{k+1}) = 0,  k = 0 .. N-1.
+//
+// Gradient: the adjoint method, O(N): lambda_N = dPhi/dx_N,
+// lambda_k = dc_k/dx_k + A_k^T lambda_{k+1}, and dJ/du_k collects
+// dc_k/du + B_k^T lambda_{k+1} from the two segments that use u_k.
+// Constraints on the simulated states (final conditions, state bounds at the
+// knots, path constraints at the knots) have Jacobians from the forward
+// sensitivities as the lecture derives them: G(x(u), u) = 0 gives
+// dx/du = -(dG/dx)^{-1} dG/du, where dG/dx is block lower bidiagonal (I on
+// the diagonal, -A_k below it) and its first block row is special (x_0 is
+// fixed, so G_0 depends on u only); forward substitution row by row is
+//   S_1 = B_0,  S_{k+1} = A_k S_k + B_k,
+// which makes these Jacobians dense lower triangular by nature.
+// Hessian: none; solvers approximate it (Ipopt: limited-memory BFGS).
+#include <cstring>
+
+#include "shooting_common.h"
+#include "trajbench/plugin.h"
+
+namespace trajbench {
+namespace {
+
+using shooting::SegmentIntegrator;
+using shooting::SegmentOutput;
+using shooting::ShootingConfig;
+
+struct StateRow {
+  int knot, component;
+  double lower, upper;
+};
+
+class SingleShootingNlp final : public TranscribedNlp {
+ public:
+  SingleShootingNlp(const Problem& problem, const Grid& grid,
+                    const Trajectory& guess, const ShootingConfig& config,
+                    bool forward_gradient)
+      : problem_(problem),
+        info_(problem.info()),
+        config_(config),
+        forward_gradient_(forward_gradient),
+        tau_(grid.tau),
+        integrator_(problem, config.method, config.substeps,
+                    config.newton_tolerance, config.newton_max_iterations) {
+    nx_ = info_.nx();
+    nu_ = info_.nu();
+    nc_ = info_.num_path;
+    N_ = grid.intervals();
+    free_ = info_.free_final_time;
+    t0_ = info_.initial_time;
+    x0_.resize(nx_);
+    for (int i = 0; i < nx_; ++i) {
+      if (info_.x0_lower[i] != info_.x0_upper[i]) {
+        throw std::invalid_argument(
+            "single-shooting needs a fixed initial state; x(t_0) component " +
+            info_.state_names[i] + " is not fixed");
+      }
+      x0_(i) = info_.x0_lower[i];
+    }
+    // Rows on simulated states: bounds at interior knots, final conditions
+    // (intersected with the bounds) at the last; only finite ones.
+    for (int k = 1; k <= N_; ++k) {
+      for (int i = 0; i < nx_; ++i) {
+        double lo = info_.x_lower[i], hi = info_.x_upper[i];
+        if (k == N_)
+          lo = std::max(lo, info_.xf_lower[i]),
+          hi = std::min(hi, info_.xf_upper[i]);
+        if (std::isfinite(lo) || std::isfinite(hi))
+          state_rows_.push_back({k, i, lo, hi});
+      }
+    }
+    n_u_ = (N_ + 1) * nu_;
+    dims_.n = n_u_ + (free_ ? 1 : 0);
+    dims_.m = static_cast<int>(state_rows_.size()) + (N_ + 1) * nc_;
+    int nnz = 0;
+    for (const StateRow& r : state_rows_) nnz += Columns(r.knot);
+    for (int k = 0; k <= N_; ++k) nnz += nc_ * Columns(k);
+    dims_.nnz_jac = nnz;
+    segments_.resize(N_);
+    sens_.assign(N_ + 1, Eigen::MatrixXd::Zero(nx_, dims_.n));
+    z0_.assign(dims_.n, 0.0);
+    const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
+    for (int k = 0; k <= N_; ++k)
+      guess.Control(g0 + tau_[k] * gspan, &z0_[k * nu_]);
+    if (free_) z0_[T()] = guess.final_time();
+    states_.assign(N_ + 1, Eigen::VectorXd::Zero(nx_));
+    lambda_.resize(nx_);
+    next_.resize(nx_);
+    c_.resize(std::max(1, nc_));
+    cjac_.resize(std::max(1, nc_ * (nx_ + nu_ + 1)));
+    tg_.resize(nx_ + 1);
+    last_z_.assign(dims_.n, NAN);
+  }
+
+  NlpDims dims() const noexcept override { return dims_; }
+
+  void Bounds(double* zl, double* zu, double* gl,
+              double* gu) const noexcept override {
+    for (int k = 0; k <= N_; ++k) {
+      for (int j = 0; j < nu_; ++j) {
+        zl[k * nu_ + j] = info_.u_lower[j];
+        zu[k * nu_ + j] = info_.u_upper[j];
+      }
+    }
+    if (free_) {
+      zl[T()] = info_.final_time_min;
+      zu[T()] = info_.final_time_max;
+    }
+    for (size_t r = 0; r < state_rows_.size(); ++r) {
+      gl[r] = state_rows_[r].lower;
+      gu[r] = state_rows_[r].upper;
+    }
+    std::fill(gl + state_rows_.size(), gl + dims_.m, -kInfinity);
+    std::fill(gu + state_rows_.size(), gu + dims_.m, 0.0);
+  }
+
+  void InitialPoint(double* z) const noexcept override {
+    std::copy(z0_.begin(), z0_.end(), z);
+  }
+
+  void JacobianStructure(int* rows, int* cols) const noexcept override {
+    int e = 0;
+    auto row = [&](int r, int k) {
+      for (int j = 0; j < (k + 1) * nu_; ++j) {
+        rows[e] = r;
+        cols[e++] = j;
+      }
+      if (free_) {
+        rows[e] = r;
+        cols[e++] = T();
+      }
+    };
+    for (size_t r = 0; r < state_rows_.size(); ++r)
+      row(static_cast<int>(r), state_rows_[r].knot);
+    for (int k = 0; k <= N_; ++k) {
+      for (int r = 0; r < nc_; ++r) row(PathRow(k) + r, k);
+    }
+  }
+
+  bool has_hessian() const noexcept override { return false; }
+  void HessianStructure(int*, int*) const noexcept override {}
+
+  EvalStatus EvalF(const double* z, double* f) noexcept override {
+    EvalStatus s = Simulate(z, false);
+    if (s != EvalStatus::kOk) return s;
+    double sum = 0;
+    for (const SegmentOutput& seg : segments_) sum += seg.cost;
+    double phi;
+    s = problem_.TerminalCost(t0_ + Span(z), states_[N_].data(), &phi, nullptr);
+    if (s != EvalStatus::kOk) return Fail(s);
+    *f = sum + phi;
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalGradF(const double* z, double* g) noexcept override {
+    EvalStatus s = Simulate(z, true);
+    if (s != EvalStatus::kOk) return s;
+    double phi;
+    s = problem_.TerminalCost(t0_ + Span(z), states_[N_].data(), &phi,
+                              tg_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    std::fill(g, g + dims_.n, 0.0);
+    const int ua = nx_, ub = nx_ + nu_, iS = nx_ + 2 * nu_;
+    if (forward_gradient_) {
+      // Through the forward sensitivities: dJ/dz = sum_k dc_k/dq dq_k/dz +
+      // dPhi/dx_N S_N. O(N^2); kept to compare with the adjoint.
+      Sensitivities();
+      for (int k = 0; k < N_; ++k) {
+        const Eigen::RowVectorXd& d = segments_[k].dcost;
+        Eigen::Map<Eigen::RowVectorXd> G(g, dims_.n);
+        G += d.head(nx_) * sens_[k];
+        for (int j = 0; j < nu_; ++j) {
+          g[k * nu_ + j] += d(ua + j);
+          g[(k + 1) * nu_ + j] += d(ub + j);
+        }
+        if (free_) g[T()] += d(iS);
+      }
+      Eigen::Map<Eigen::RowVectorXd> G(g, dims_.n);
+      G += Eigen::Map<const Eigen::RowVectorXd>(tg_.data(), nx_) * sens_[N_];
+    } else {
+      lambda_ = Eigen::Map<const Eigen::VectorXd>(tg_.data(), nx_);
+      for (int k = N_ - 1; k >= 0; --k) {
+        const Eigen::MatrixXd& D = segments_[k].dx;
+        const Eigen::RowVectorXd& d = segments_[k].dcost;
+        for (int j = 0; j < nu_; ++j) {
+          g[k * nu_ + j] += d(ua + j) + D.col(ua + j).dot(lambda_);
+          g[(k + 1) * nu_ + j] += d(ub + j) + D.col(ub + j).dot(lambda_);
+        }
+        if (free_) g[T()] += d(iS) + D.col(iS).dot(lambda_);
+        next_.noalias() = D.leftCols(nx_).transpose() * lambda_;
+        lambda_ = next_ + d.head(nx_).transpose();
+      }
+    }
+    if (free_) g[T()] += tg_[nx_];
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalG(const double* z, double* g) noexcept override {
+    EvalStatus s = Simulate(z, false);
+    if (s != EvalStatus::kOk) return s;
+    for (size_t r = 0; r < state_rows_.size(); ++r) {
+      g[r] = states_[state_rows_[r].knot](state_rows_[r].component);
+    }
+    for (int k = 0; k <= N_ && nc_ > 0; ++k) {
+      s = problem_.PathConstraints(KnotTime(z, k), states_[k].data(),
+                                   z + k * nu_, g + PathRow(k), nullptr);
+      if (s != EvalStatus::kOk) return Fail(s);
+    }
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalJacobian(const double* z, double* v) noexcept override {
+    EvalStatus s = Simulate(z, true);
+    if (s != EvalStatus::kOk) return s;
+    Sensitivities();
+    int e = 0;
+    for (const StateRow& r : state_rows_) {
+      const Eigen::MatrixXd& S = sens_[r.knot];
+      for (int j = 0; j < (r.knot + 1) * nu_; ++j) v[e++] = S(r.component, j);
+      if (free_) v[e++] = S(r.component, T());
+    }
+    const int nz = nx_ + nu_ + 1;
+    for (int k = 0; k <= N_ && nc_ > 0; ++k) {
+      s = problem_.PathConstraints(KnotTime(z, k), states_[k].data(),
+                                   z + k * nu_, c_.data(), cjac_.data());
+      if (s != EvalStatus::kOk) return Fail(s);
+      const Eigen::MatrixXd& S = sens_[k];
+      for (int r = 0; r < nc_; ++r) {
+        const double* row = &cjac_[r * nz];
+        for (int j = 0; j < (k + 1) * nu_; ++j) {
+          double d = 0;
+          for (int i = 0; i < nx_; ++i) d += row[i] * S(i, j);
+          if (j >= k * nu_) d += row[nx_ + j - k * nu_];
+          v[e++] = d;
+        }
+        if (free_) {
+          double d = tau_[k] * row[nx_ + nu_];
+          for (int i = 0; i < nx_; ++i) d += row[i] * S(i, T());
+          v[e++] = d;
+        }
+      }
+    }
+    return EvalStatus::kOk;
+  }
+
+  EvalStatus EvalHessian(const double*, double, const double*,
+                         double*) noexcept override {
+    error_ = "single-shooting provides no Hessian";
+    return EvalStatus::kFatal;
+  }
+
+  const char* last_error() const noexcept override { return error_.c_str(); }
+
+  EvalStatus ToTrajectory(const double* z,
+                          Trajectory* out) const noexcept override {
+    try {
+      SegmentIntegrator integrator(problem_, config_.method, config_.substeps,
+                                   config_.newton_tolerance,
+                                   config_.newton_max_iterations);
+      SegmentOutput seg;
+      Trajectory& tr = *out;
+      tr = Trajectory{};
+      tr.nx = nx_;
+      tr.nu = nu_;
+      const double span = Span(z);
+      Eigen::VectorXd x = x0_;
+      for (int k = 0; k < N_; ++k) {
+        EvalStatus s = integrator.Integrate(
+            t0_, span, tau_[k], tau_[k + 1], x.data(), z + k * nu_,
+            z + (k + 1) * nu_, false, &seg, &error_);
+        if (s != EvalStatus::kOk) return s;
+        shooting::AppendSegment(seg, z + k * nu_, z + (k + 1) * nu_, &tr);
+        x = seg.x;
+      }
+      tr.t.push_back(t0_ + span);
+      tr.x.insert(tr.x.end(), x.data(), x.data() + nx_);
+      tr.u.insert(tr.u.end(), z + N_ * nu_, z + (N_ + 1) * nu_);
+      return shooting::FinishStepTrajectory(problem_, config_.method, &tr,
+                                            &error_);
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      return EvalStatus::kFatal;
+    }
+  }
+
+ private:
+  int T() const { return n_u_; }
+  int Columns(int k) const { return (k + 1) * nu_ + (free_ ? 1 : 0); }
+  int PathRow(int k) const {
+    return static_cast<int>(state_rows_.size()) + k * nc_;
+  }
+  double Span(const double* z) const {
+    return free_ ? z[T()] - t0_ : info_.final_time - t0_;
+  }
+  double KnotTime(const double* z, int k) const {
+    return t0_ + tau_[k] * Span(z);
+  }
+  EvalStatus Fail(EvalStatus s) {
+    error_ = problem_.last_error();
+    return s;
+  }
+
+  // The forward simulation at z, once per point.
+  EvalStatus Simulate(const double* z, bool derivatives) {
+    const bool same =
+        std::memcmp(z, last_z_.data(), sizeof(double) * dims_.n) == 0;
+    if (same && (have_derivatives_ || !derivatives)) return EvalStatus::kOk;
+    const double span = Span(z);
+    states_[0] = x0_;
+    for (int k = 0; k < N_; ++k) {
+      EvalStatus s = integrator_.Integrate(
+          t0_, span, tau_[k], tau_[k + 1], states_[k].data(), z + k * nu_,
+          z + (k + 1) * nu_, derivatives, &segments_[k], &error_);
+      if (s != EvalStatus::kOk) {
+        std::fill(last_z_.begin(), last_z_.end(), NAN);
+        return s;
+      }
+      states_[k + 1] = segments_[k].x;
+    }
+    std::copy(z, z + dims_.n, last_z_.begin());
+    have_derivatives_ = derivatives;
+    have_sensitivities_ = false;
+    return EvalStatus::kOk;
+  }
+
+  // S_k = dx_k/dz by forward substitution (needs Simulate(z, true)).
+  void Sensitivities() {
+    if (have_sensitivities_) return;
+    const int ua = nx_, ub = nx_ + nu_, iS = nx_ + 2 * nu_;
+    sens_[0].setZero();  // x_0 is fixed: the special first row.
+    for (int k = 0; k < N_; ++k) {
+      const Eigen::MatrixXd& D = segments_[k].dx;
+      Eigen::MatrixXd& S = sens_[k + 1];
+      const int used =
+          k * nu_ + nu_;  // Columns u_0..u_k of S_k may be nonzero.
+      S.setZero();
+      S.leftCols(used).noalias() = D.leftCols(nx_) * sens_[k].leftCols(used);
+      S.middleCols(k * nu_, nu_) += D.middleCols(ua, nu_);
+      S.middleCols((k + 1) * nu_, nu_) += D.middleCols(ub, nu_);
+      if (free_) S.col(T()) = D.leftCols(nx_) * sens_[k].col(T()) + D.col(iS);
+    }
+    have_sensitivities_ = true;
+  }
+
+  const Problem& problem_;
+  const ProblemInfo& info_;
+  ShootingConfig config_;
+  bool forward_gradient_;
+  std::vector<double> tau_;
+  SegmentIntegrator integrator_;
+  int nx_, nu_, nc_, N_, n_u_ = 0;
+  bool free_;
+  double t0_;
+  Eigen::VectorXd x0_, lambda_, next_;
+  std::vector<StateRow> state_rows_;
+  NlpDims dims_;
+  std::vector<double> z0_, c_, cjac_, tg_, last_z_;
+  bool have_derivatives_ = false, have_sensitivities_ = false;
+  std::vector<SegmentOutput> segments_;
+  std::vector<Eigen::VectorXd> states_;
+  std::vector<Eigen::MatrixXd> sens_;
+  mutable std::string error_;
+};
+
+class SingleShooting final : public TranscriptionBase {
+ public:
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "single-shooting";
+    m.version = "1.0";
+    m.description =
+        "single shooting: knot controls (linear), forward simulation, adjoint "
+        "gradient, forward-sensitivity Jacobians; no Hessian";
+    m.capabilities = kSupportsPathConstraints | kSupportsBounds |
+                     kSupportsFreeFinalTime | kNeedsFixedInitialState;
+    m.options = shooting::ShootingOptions();
+    m.options.push_back(
+        {"gradient",
+         OptionType::kString,
+         "adjoint",
+         "adjoint (O(N)) or forward (through dx/du, O(N^2), to compare)",
+         {"adjoint", "forward"}});
+    return m;
+  }
+  explicit SingleShooting(const Options& o)
+      : config_(o), forward_gradient_(o.GetString("gradient") == "forward") {}
+
+ protected:
+  std::unique_ptr<TranscribedNlp> DoTranscribe(
+      const Problem& problem, const Grid& grid,
+      const Trajectory& guess) override {
+    std::string bad = grid.Validate();
+    if (bad.empty()) bad = guess.Validate();
+    if (!bad.empty()) throw std::invalid_argument(bad);
+    return std::make_unique<SingleShootingNlp>(problem, grid, guess, config_,
+                                               forward_gradient_);
+  }
+
+ private:
+  ShootingConfig config_;
+  bool forward_gradient_;
+};
+
+}  // namespace
+}  // namespace trajbench
+
+TRAJBENCH_PLUGIN(trajbench::SingleShooting);
