@@ -23,6 +23,7 @@ install(DIRECTORY include/trajbench DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The host: plugin loader and registry, metrics, one run, JSON output.
 add_library(trajbench_host STATIC
+  src/host/convergence.cpp
   src/host/loader.cpp
   src/host/metrics.cpp
   src/host/provenance.cpp

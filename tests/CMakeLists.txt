@@ -25,7 +25,8 @@ add_executable(trajbench_tests
   trajectory_test.cpp
   metrics_test.cpp
   transcription_conformance_test.cpp
-  free_final_time_test.cpp)
+  free_final_time_test.cpp
+  convergence_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)

@@ -166,3 +166,51 @@ struct Brachistochrone {
 };
 
 }  // namespace trajbench::testing
+
+namespace trajbench::testing {
+
+// Scalar LQR (problems.md C1): x' = u, x(0) = 1, T = 1, x(T) free,
+// J = 1/2 int (x^2 + u^2); x* = cosh(T - t)/cosh(T),
+// u* = -sinh(T - t)/cosh(T), J* = tanh(T)/2.
+struct LqrScalar {
+  static constexpr int kStates = 1;
+  static constexpr int kControls = 1;
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "test-lqr-scalar";
+    return m;
+  }
+  explicit LqrScalar(const Options&) {}
+  ProblemInfo Info() const {
+    ProblemInfo i;
+    i.state_names = {"x"};
+    i.control_names = {"u"};
+    i.final_time = 1.0;
+    i.x_lower = i.u_lower = i.xf_lower = {-kInfinity};
+    i.x_upper = i.u_upper = i.xf_upper = {kInfinity};
+    i.x0_lower = i.x0_upper = {1.0};
+    i.has_reference = true;
+    i.reference.objective = 0.5 * std::tanh(1.0);
+    i.reference.kind = ReferenceKind::kAnalytic;
+    return i;
+  }
+  template <class S>
+  Vec<S, 1> Dynamics(const S&, const Vec<S, 1>&, const Vec<S, 1>& u) const {
+    return Vec<S, 1>(u(0));
+  }
+  template <class S>
+  S RunningCost(const S&, const Vec<S, 1>& x, const Vec<S, 1>& u) const {
+    return 0.5 * (x(0) * x(0) + u(0) * u(0));
+  }
+  template <class S>
+  S TerminalCost(const S&, const Vec<S, 1>&) const {
+    return S(0.0);
+  }
+  bool AnalyticSolution(double t, double* x, double* u) const {
+    x[0] = std::cosh(1.0 - t) / std::cosh(1.0);
+    u[0] = -std::sinh(1.0 - t) / std::cosh(1.0);
+    return true;
+  }
+};
+
+}  // namespace trajbench::testing

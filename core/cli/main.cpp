@@ -13,6 +13,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "host/convergence.h"
 #include "host/loader.h"
 #include "host/run.h"
 
@@ -152,6 +153,28 @@ int main(int argc, char** argv) {
       ->default_val(spec.settings.max_wall_time);
   solve->add_flag("--json", json, "Print one JSON object");
 
+  trajbench::host::RunSpec conv;
+  std::vector<int> conv_intervals = {10, 20, 40, 80};
+  auto* convergence = app.add_subcommand(
+      "convergence",
+      "Observed order of the knot state error against an analytic solution");
+  add_dirs(convergence);
+  convergence->add_option("--problem", conv.problem)->required();
+  convergence->add_option("--transcription", conv.transcription)->required();
+  convergence->add_option("--solver", conv.solver)->default_val("ipopt");
+  convergence->add_option("--init", conv.initializer)->default_val("linear");
+  convergence->add_option("--intervals", conv_intervals, "List of N")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  convergence->add_option("--option", conv.options,
+                          "plugin.key=value (repeatable)");
+  convergence->add_option("--tolerance", conv.settings.optimality_tolerance)
+      ->default_val(1e-12);
+  convergence
+      ->add_option("--feasibility-tolerance",
+                   conv.settings.feasibility_tolerance)
+      ->default_val(1e-12);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -168,6 +191,22 @@ int main(int argc, char** argv) {
   try {
     if (plugins->parsed()) return ListPlugins(registry, verbose);
     if (problems->parsed()) return ListProblems(registry);
+    if (convergence->parsed()) {
+      auto study =
+          trajbench::host::RunConvergence(registry, conv, conv_intervals);
+      fmt::print("{:>6} {:>14} {:>8}  {}\n", "N", "knot error", "order",
+                 "status");
+      for (size_t i = 0; i < study.intervals.size(); ++i) {
+        fmt::print("{:>6} {:>14.6e} {:>8} {}\n", study.intervals[i],
+                   study.errors[i],
+                   i == 0 ? std::string("-")
+                          : fmt::format("{:.3f}", study.local_orders[i - 1]),
+                   trajbench::SolveStatusName(study.runs[i].status));
+      }
+      fmt::print("observed order (least squares over all N): {:.3f}\n",
+                 study.order);
+      return 0;
+    }
     auto result = trajbench::host::RunOne(registry, spec);
     if (json) {
       std::cout << trajbench::host::ToJson(result).dump(2) << "\n";

@@ -1,0 +1,171 @@
+// The cost of one evaluation of each NLP function of each transcription on
+// cart-pole, N = 50 ... 1600, and for single shooting the adjoint gradient
+// against the gradient through the full forward sensitivities (dx/du).
+//
+//   build/bin/trajbench_benchmarks [--benchmark_filter=REGEX]
+//       [--benchmark_format=json] [--benchmark_repetitions=3]
+//
+// Benchmarks are registered at run time, from the plugins found in the
+// build's plugin directory. Each iteration evaluates at one of two points in
+// turn, so that transcriptions that cache per point (the shooting methods)
+// pay for their simulation every time.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "host/loader.h"
+
+namespace trajbench {
+namespace {
+
+struct Variant {
+  std::string label;
+  std::string transcription;
+  host::OptionList options;
+};
+
+const std::vector<Variant>& Variants() {
+  static const std::vector<Variant> v = {
+      {"hermite-simpson", "hermite-simpson", {}},
+      {"trapezoid", "direct-transcription", {{"rule", "trapezoid"}}},
+      {"multiple-shooting-rk4", "multiple-shooting", {{"integrator", "rk4"}}},
+      {"single-shooting-rk4", "single-shooting", {{"integrator", "rk4"}}},
+      {"single-shooting-rk4-forward-gradient",
+       "single-shooting",
+       {{"integrator", "rk4"}, {"gradient", "forward"}}},
+  };
+  return v;
+}
+
+const host::Registry& Plugins() {
+  static const host::Registry* r = [] {
+    auto* reg = new host::Registry;
+    reg->LoadDirectory(TRAJBENCH_PLUGIN_DIR);
+    return reg;
+  }();
+  return *r;
+}
+
+struct Fixture {
+  host::Instance<Problem> problem;
+  host::Instance<Transcription> transcription;
+  std::unique_ptr<TranscribedNlp> nlp;
+  std::vector<double> z[2], lambda, out;
+};
+
+std::unique_ptr<Fixture> Make(const Variant& v, int n) {
+  auto f = std::make_unique<Fixture>();
+  const auto& reg = Plugins();
+  f->problem = host::Registry::Create<Problem>(
+      reg.Require(PluginKind::kProblem, "cartpole"), {});
+  f->transcription = host::Registry::Create<Transcription>(
+      reg.Require(PluginKind::kTranscription, v.transcription), v.options);
+  const ProblemInfo& info = f->problem->info();
+  Grid grid = Grid::Uniform(n);
+  Trajectory guess =
+      DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
+  std::string error;
+  f->nlp.reset(f->transcription->Transcribe(*f->problem, grid, guess, &error));
+  if (!f->nlp) throw std::runtime_error(error);
+  const NlpDims d = f->nlp->dims();
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0, 0.1);
+  for (auto& z : f->z) {
+    z.resize(d.n);
+    f->nlp->InitialPoint(z.data());
+    for (double& x : z) x += noise(rng);
+  }
+  f->lambda.resize(d.m);
+  for (double& l : f->lambda) l = noise(rng);
+  f->out.resize(std::max({d.n, d.m, d.nnz_jac, d.nnz_hess, 1}));
+  return f;
+}
+
+enum class Function { kF, kGradF, kG, kJacobian, kHessian };
+const char* Name(Function f) {
+  switch (f) {
+    case Function::kF:
+      return "f";
+    case Function::kGradF:
+      return "grad_f";
+    case Function::kG:
+      return "g";
+    case Function::kJacobian:
+      return "jacobian";
+    case Function::kHessian:
+      return "hessian";
+  }
+  return "";
+}
+
+void Evaluate(benchmark::State& state, const Variant& v, Function fn) {
+  std::unique_ptr<Fixture> f = Make(v, static_cast<int>(state.range(0)));
+  if (fn == Function::kHessian && !f->nlp->has_hessian()) {
+    state.SkipWithError("no Hessian");
+    return;
+  }
+  int which = 0;
+  for (auto _ : state) {
+    const double* z = f->z[which].data();
+    which ^= 1;
+    EvalStatus s = EvalStatus::kOk;
+    switch (fn) {
+      case Function::kF:
+        s = f->nlp->EvalF(z, f->out.data());
+        break;
+      case Function::kGradF:
+        s = f->nlp->EvalGradF(z, f->out.data());
+        break;
+      case Function::kG:
+        s = f->nlp->EvalG(z, f->out.data());
+        break;
+      case Function::kJacobian:
+        s = f->nlp->EvalJacobian(z, f->out.data());
+        break;
+      case Function::kHessian:
+        s = f->nlp->EvalHessian(z, 1.0, f->lambda.data(), f->out.data());
+        break;
+    }
+    if (s != EvalStatus::kOk) {
+      state.SkipWithError(f->nlp->last_error());
+      return;
+    }
+    benchmark::DoNotOptimize(f->out.data());
+  }
+  const NlpDims d = f->nlp->dims();
+  state.counters["N"] = static_cast<double>(state.range(0));
+  state.counters["n"] = d.n;
+  state.counters["nnz_jac"] = d.nnz_jac;
+  state.SetComplexityN(state.range(0));
+}
+
+void RegisterAll() {
+  for (const Variant& v : Variants()) {
+    for (Function fn : {Function::kF, Function::kGradF, Function::kG,
+                        Function::kJacobian, Function::kHessian}) {
+      if (v.label.find("forward-gradient") != std::string::npos &&
+          fn != Function::kGradF) {
+        continue;
+      }
+      benchmark::RegisterBenchmark(
+          (v.label + "/" + Name(fn)).c_str(),
+          [v, fn](benchmark::State& s) { Evaluate(s, v, fn); })
+          ->RangeMultiplier(2)
+          ->Range(50, 1600)
+          ->Unit(benchmark::kMicrosecond)
+          ->Complexity();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace trajbench
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  trajbench::RegisterAll();
+  benchmark::AddCustomContext("problem", "cartpole");
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
