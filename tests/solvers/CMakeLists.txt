@@ -8,7 +8,9 @@ target_link_libraries(trajbench_solver_tests PRIVATE trajbench_host
 target_compile_definitions(trajbench_solver_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_TEST_PLUGIN_DIR="${TRAJBENCH_TEST_PLUGIN_DIR}")
-add_dependencies(trajbench_solver_tests test_problems trajbench_problems
-  trajbench_hermite_simpson trajbench_linear trajbench_ipopt trajbench_nlopt
-  trajbench_gradient_descent trajbench_newton)
-gtest_discover_tests(trajbench_solver_tests DISCOVERY_TIMEOUT 60)
+# Every plugin of the tree is built first: the test enumerates the solvers
+# at run time.
+get_property(all_plugins GLOBAL PROPERTY TRAJBENCH_PLUGIN_TARGETS)
+add_dependencies(trajbench_solver_tests ${all_plugins})
+gtest_discover_tests(trajbench_solver_tests DISCOVERY_TIMEOUT 60
+                     DISCOVERY_MODE PRE_TEST)
