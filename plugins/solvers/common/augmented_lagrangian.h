@@ -216,10 +216,13 @@ LineSearchResult ProjectedArmijo(Subproblem& phi_fn, const Eigen::VectorXd& p,
                                  double* phi, Eigen::VectorXd* trial,
                                  double phi_ref = NAN);
 
-// Runs the method of multipliers with `inner` from nlp.InitialPoint(),
-// filling *result (status, point, iterations = inner steps in total, one
-// history record per outer iteration, settings). `settings_out` lists the
-// plugin's own options; the outer loop appends its own.
+// Runs the method of multipliers with `inner` from nlp.InitialPoint()
+// (projected onto the bounds), filling *result: status, native code and
+// message (with the final measures), point, iterations (inner steps in
+// total, bounded by SolveSettings::max_iterations), one history record per
+// outer iteration (objective, violation, scaled dual infeasibility), and
+// the SolveSettings it ran with, appended to the plugin's own options in
+// result->settings.
 void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
            InnerSolver& inner, SolveResult* result);
 
