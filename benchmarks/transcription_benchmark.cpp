@@ -147,6 +147,12 @@ void RegisterAll() {
           fn != Function::kGradF) {
         continue;
       }
+      // A family without results crashes Google Benchmark's complexity fit.
+      const auto& rec =
+          Plugins().Require(PluginKind::kTranscription, v.transcription);
+      if (fn == Function::kHessian && !(rec.capabilities & kProvidesHessian)) {
+        continue;
+      }
       benchmark::RegisterBenchmark(
           (v.label + "/" + Name(fn)).c_str(),
           [v, fn](benchmark::State& s) { Evaluate(s, v, fn); })
