@@ -130,6 +130,12 @@ class Problem {
   virtual const char* last_error() const noexcept = 0;
 };
 
+// Bounds of state component i at a point of the horizon: the state bounds,
+// intersected with the initial conditions at t_0 (first) and the final
+// conditions at t_f (last).
+void PointStateBounds(const ProblemInfo& info, int i, bool first, bool last,
+                      double* lower, double* upper);
+
 // The default initial guess of a problem on the knot times `t` (seconds):
 // its key frames if it has them, else the straight line between the
 // boundary states (see LinearBoundaryGuess) with zero controls. The

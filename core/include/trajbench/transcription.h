@@ -4,6 +4,7 @@
 #define TRAJBENCH_TRANSCRIPTION_H_
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,13 +39,22 @@ class Transcription {
                                      std::string* error) noexcept = 0;
 };
 
-// What transcription authors derive from: DoTranscribe may throw.
+// What transcription authors derive from: DoTranscribe may throw, and
+// receives a valid grid and a valid guess of the problem's dimensions.
 class TranscriptionBase : public Transcription {
  public:
   TranscribedNlp* Transcribe(const Problem& problem, const Grid& grid,
                              const Trajectory& guess,
                              std::string* error) noexcept final {
     try {
+      // Inputs every transcription relies on, checked once here.
+      std::string bad = grid.Validate();
+      if (bad.empty()) bad = guess.Validate();
+      if (bad.empty() && (guess.nx != problem.info().nx() ||
+                          guess.nu != problem.info().nu())) {
+        bad = "the guess's dimensions do not match the problem";
+      }
+      if (!bad.empty()) throw std::invalid_argument(bad);
       return DoTranscribe(problem, grid, guess).release();
     } catch (const std::exception& e) {
       *error = e.what();

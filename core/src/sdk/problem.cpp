@@ -74,6 +74,21 @@ std::string ProblemInfo::Validate() const {
   return "";
 }
 
+void PointStateBounds(const ProblemInfo& info, int i, bool first, bool last,
+                      double* lower, double* upper) {
+  double lo = info.x_lower[i], hi = info.x_upper[i];
+  if (first) {
+    lo = std::max(lo, info.x0_lower[i]);
+    hi = std::min(hi, info.x0_upper[i]);
+  }
+  if (last) {
+    lo = std::max(lo, info.xf_lower[i]);
+    hi = std::min(hi, info.xf_upper[i]);
+  }
+  *lower = lo;
+  *upper = hi;
+}
+
 void BoundaryGuess(const ProblemInfo& info, std::vector<double>* x0,
                    std::vector<double>* xf) {
   const int n = info.nx();

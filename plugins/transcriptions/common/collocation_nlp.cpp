@@ -211,17 +211,8 @@ void CollocationNlp::Bounds(double* zl, double* zu, double* gl,
   const int P = layout_.num_points;
   for (int p = 0; p < P; ++p) {
     for (int i = 0; i < nx_; ++i) {
-      double lo = info_.x_lower[i], hi = info_.x_upper[i];
-      if (p == 0) {
-        lo = std::max(lo, info_.x0_lower[i]);
-        hi = std::min(hi, info_.x0_upper[i]);
-      }
-      if (p == P - 1) {
-        lo = std::max(lo, info_.xf_lower[i]);
-        hi = std::min(hi, info_.xf_upper[i]);
-      }
-      zl[p * w_ + i] = lo;
-      zu[p * w_ + i] = hi;
+      PointStateBounds(info_, i, p == 0, p == P - 1, &zl[p * w_ + i],
+                       &zu[p * w_ + i]);
     }
     for (int j = 0; j < nu_; ++j) {
       zl[p * w_ + nx_ + j] = info_.u_lower[j];

@@ -90,6 +90,42 @@ inline EvalStatus FinishStepTrajectory(const Problem& problem, Method method,
   return EvalStatus::kOk;
 }
 
+// The trajectory of a shooting method at a point: every segment k simulated
+// from start(k, end of segment k - 1) with the controls control(k) ->
+// control(k + 1); the final knot's state is start(N, end of the last
+// segment). Multiple shooting starts each segment at its variable x_k;
+// single shooting continues from the previous end.
+template <class Start, class Control>
+EvalStatus StepTrajectory(const Problem& problem, const ShootingConfig& config,
+                          const std::vector<double>& tau, double t0,
+                          double span, Start start, Control control,
+                          Trajectory* out, std::string* error) {
+  const ProblemInfo& info = problem.info();
+  SegmentIntegrator integrator(problem, config.method, config.substeps,
+                               config.newton_tolerance,
+                               config.newton_max_iterations);
+  SegmentOutput seg;
+  Trajectory& tr = *out;
+  tr = Trajectory{};
+  tr.nx = info.nx();
+  tr.nu = info.nu();
+  const int N = static_cast<int>(tau.size()) - 1;
+  Eigen::VectorXd end = Eigen::VectorXd::Zero(tr.nx);
+  for (int k = 0; k < N; ++k) {
+    EvalStatus s =
+        integrator.Integrate(t0, span, tau[k], tau[k + 1], start(k, end),
+                             control(k), control(k + 1), false, &seg, error);
+    if (s != EvalStatus::kOk) return s;
+    AppendSegment(seg, control(k), control(k + 1), &tr);
+    end = seg.x;
+  }
+  const double* final_state = start(N, end);
+  tr.t.push_back(t0 + span);
+  tr.x.insert(tr.x.end(), final_state, final_state + tr.nx);
+  tr.u.insert(tr.u.end(), control(N), control(N) + tr.nu);
+  return FinishStepTrajectory(problem, config.method, &tr, error);
+}
+
 }  // namespace trajbench::shooting
 
 #endif  // TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_

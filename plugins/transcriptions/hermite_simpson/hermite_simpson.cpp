@@ -84,9 +84,6 @@ class HermiteSimpson final : public TranscriptionBase {
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
-    std::string bad = grid.Validate();
-    if (bad.empty()) bad = guess.Validate();
-    if (!bad.empty()) throw std::invalid_argument(bad);
     Layout layout = SeparatedLayout(grid, problem.info().num_path > 0);
     const int N = grid.intervals();
     std::vector<int> knots;

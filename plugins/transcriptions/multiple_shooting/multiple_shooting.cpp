@@ -67,15 +67,8 @@ class MultipleShootingNlp final : public TranscribedNlp {
               double* gu) const noexcept override {
     for (int k = 0; k <= N_; ++k) {
       for (int i = 0; i < nx_; ++i) {
-        double lo = info_.x_lower[i], hi = info_.x_upper[i];
-        if (k == 0)
-          lo = std::max(lo, info_.x0_lower[i]),
-          hi = std::min(hi, info_.x0_upper[i]);
-        if (k == N_)
-          lo = std::max(lo, info_.xf_lower[i]),
-          hi = std::min(hi, info_.xf_upper[i]);
-        zl[k * w_ + i] = lo;
-        zu[k * w_ + i] = hi;
+        PointStateBounds(info_, i, k == 0, k == N_, &zl[k * w_ + i],
+                         &zu[k * w_ + i]);
       }
       for (int j = 0; j < nu_; ++j) {
         zl[k * w_ + nx_ + j] = info_.u_lower[j];
@@ -218,30 +211,12 @@ class MultipleShootingNlp final : public TranscribedNlp {
   EvalStatus ToTrajectory(const double* z,
                           Trajectory* out) const noexcept override {
     try {
-      // Re-integrate from each segment start (a copy of the integrator: this
-      // method is const and must not disturb the evaluation cache).
-      SegmentIntegrator integrator(problem_, config_.method, config_.substeps,
-                                   config_.newton_tolerance,
-                                   config_.newton_max_iterations);
-      SegmentOutput seg;
-      Trajectory& tr = *out;
-      tr = Trajectory{};
-      tr.nx = nx_;
-      tr.nu = nu_;
-      const double span = Span(z);
-      for (int k = 0; k < N_; ++k) {
-        EvalStatus s = integrator.Integrate(
-            t0_, span, tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
-            z + (k + 1) * w_ + nx_, false, &seg, &error_);
-        if (s != EvalStatus::kOk) return s;
-        shooting::AppendSegment(seg, z + k * w_ + nx_, z + (k + 1) * w_ + nx_,
-                                &tr);
-      }
-      tr.t.push_back(t0_ + span);
-      tr.x.insert(tr.x.end(), z + N_ * w_, z + N_ * w_ + nx_);
-      tr.u.insert(tr.u.end(), z + N_ * w_ + nx_, z + (N_ + 1) * w_);
-      return shooting::FinishStepTrajectory(problem_, config_.method, &tr,
-                                            &error_);
+      // Each segment from its own start x_k (a fresh integrator: this method
+      // is const and must not disturb the evaluation cache).
+      return shooting::StepTrajectory(
+          problem_, config_, tau_, t0_, Span(z),
+          [&](int k, const Eigen::VectorXd&) { return z + k * w_; },
+          [&](int k) { return z + k * w_ + nx_; }, out, &error_);
     } catch (const std::exception& e) {
       error_ = e.what();
       return EvalStatus::kFatal;
@@ -318,9 +293,6 @@ class MultipleShooting final : public TranscriptionBase {
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
-    std::string bad = grid.Validate();
-    if (bad.empty()) bad = guess.Validate();
-    if (!bad.empty()) throw std::invalid_argument(bad);
     return std::make_unique<MultipleShootingNlp>(problem, grid, guess, config_);
   }
 

@@ -65,10 +65,8 @@ class SingleShootingNlp final : public TranscribedNlp {
     // (intersected with the bounds) at the last; only finite ones.
     for (int k = 1; k <= N_; ++k) {
       for (int i = 0; i < nx_; ++i) {
-        double lo = info_.x_lower[i], hi = info_.x_upper[i];
-        if (k == N_)
-          lo = std::max(lo, info_.xf_lower[i]),
-          hi = std::min(hi, info_.xf_upper[i]);
+        double lo, hi;
+        PointStateBounds(info_, i, false, k == N_, &lo, &hi);
         if (std::isfinite(lo) || std::isfinite(hi))
           state_rows_.push_back({k, i, lo, hi});
       }
@@ -258,29 +256,13 @@ class SingleShootingNlp final : public TranscribedNlp {
   EvalStatus ToTrajectory(const double* z,
                           Trajectory* out) const noexcept override {
     try {
-      SegmentIntegrator integrator(problem_, config_.method, config_.substeps,
-                                   config_.newton_tolerance,
-                                   config_.newton_max_iterations);
-      SegmentOutput seg;
-      Trajectory& tr = *out;
-      tr = Trajectory{};
-      tr.nx = nx_;
-      tr.nu = nu_;
-      const double span = Span(z);
-      Eigen::VectorXd x = x0_;
-      for (int k = 0; k < N_; ++k) {
-        EvalStatus s = integrator.Integrate(
-            t0_, span, tau_[k], tau_[k + 1], x.data(), z + k * nu_,
-            z + (k + 1) * nu_, false, &seg, &error_);
-        if (s != EvalStatus::kOk) return s;
-        shooting::AppendSegment(seg, z + k * nu_, z + (k + 1) * nu_, &tr);
-        x = seg.x;
-      }
-      tr.t.push_back(t0_ + span);
-      tr.x.insert(tr.x.end(), x.data(), x.data() + nx_);
-      tr.u.insert(tr.u.end(), z + N_ * nu_, z + (N_ + 1) * nu_);
-      return shooting::FinishStepTrajectory(problem_, config_.method, &tr,
-                                            &error_);
+      // One simulation from the fixed x(t_0).
+      return shooting::StepTrajectory(
+          problem_, config_, tau_, t0_, Span(z),
+          [&](int k, const Eigen::VectorXd& end) {
+            return k == 0 ? x0_.data() : end.data();
+          },
+          [&](int k) { return z + k * nu_; }, out, &error_);
     } catch (const std::exception& e) {
       error_ = e.what();
       return EvalStatus::kFatal;
@@ -393,9 +375,6 @@ class SingleShooting final : public TranscriptionBase {
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
-    std::string bad = grid.Validate();
-    if (bad.empty()) bad = guess.Validate();
-    if (!bad.empty()) throw std::invalid_argument(bad);
     return std::make_unique<SingleShootingNlp>(problem, grid, guess, config_,
                                                forward_gradient_);
   }
