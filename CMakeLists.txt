@@ -27,6 +27,8 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Boost.Odeint is header-only.
+find_package(yaml-cpp REQUIRED)    # Suite files.
+find_package(SQLite3 REQUIRED)     # The results store.
 
 # Project warnings; applied to every target of this tree, never exported.
 add_library(trajbench_warnings INTERFACE)

@@ -26,16 +26,22 @@ add_library(trajbench_host STATIC
   src/host/loader.cpp
   src/host/metrics.cpp
   src/host/provenance.cpp
-  src/host/run.cpp)
+  src/host/report.cpp
+  src/host/run.cpp
+  src/host/runner.cpp
+  src/host/store.cpp
+  src/host/suite.cpp
+  src/host/worker.cpp)
 target_include_directories(trajbench_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajbench_host
   PUBLIC trajbench_sdk nlohmann_json::nlohmann_json
-  PRIVATE trajbench_warnings fmt::fmt Boost::headers ${CMAKE_DL_LIBS})
+  PRIVATE trajbench_warnings fmt::fmt Boost::headers yaml-cpp SQLite::SQLite3
+          ${CMAKE_DL_LIBS})
 target_compile_definitions(trajbench_host PRIVATE
   TRAJBENCH_VERSION="${PROJECT_VERSION}"
   TRAJBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(trajbench cli/main.cpp)
+add_executable(trajbench cli/main.cpp cli/harness_cli.cpp)
 target_link_libraries(trajbench PRIVATE trajbench_host trajbench_warnings
                       fmt::fmt CLI11::CLI11)
 install(TARGETS trajbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

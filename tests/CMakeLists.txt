@@ -10,6 +10,16 @@ foreach(broken bad_abi bad_build_tag no_entry throwing_factory)
     OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
 endforeach()
 
+# Plugins that crash, hang, exhaust memory and return NaN, for the suite
+# runner's isolation tests; also kept out of the default plugin directory.
+set(TRAJBENCH_FAULT_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/fault_plugins)
+foreach(fault fault_solvers nan_problem)
+  trajbench_add_plugin(test_${fault}
+    SOURCES plugins/${fault}.cpp
+    LIBRARIES trajbench_warnings
+    OUTPUT_DIRECTORY ${TRAJBENCH_FAULT_PLUGIN_DIR})
+endforeach()
+
 add_executable(trajbench_tests
   derivative_test.cpp
   hermite_simpson_test.cpp
@@ -25,7 +35,7 @@ target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}")
 add_dependencies(trajbench_tests trajbench_problems trajbench_hermite_simpson
   trajbench_ipopt trajbench_linear broken_bad_abi broken_bad_build_tag
-  broken_no_entry broken_throwing_factory)
+  broken_no_entry broken_throwing_factory test_fault_solvers test_nan_problem)
 gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli_errors
@@ -34,3 +44,9 @@ add_test(NAME install_out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(install_out_of_tree_plugin PROPERTIES RUN_SERIAL TRUE)
+
+add_test(NAME harness_suite_runner
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.sh
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
+# The runner starts its own workers (up to 2) and measures nothing timed.
+set_tests_properties(harness_suite_runner PROPERTIES PROCESSORS 2)

@@ -3,6 +3,7 @@
 //   trajbench plugins   every plugin found, and every library that failed
 //   trajbench problems  every problem with dimensions, horizon, reference
 //   trajbench solve     one run, as a readable block or --json
+//   trajbench run, merge, report   the harness (harness_cli.h)
 //
 // Exit codes: 0 success (for solve: the run completed, whatever its status);
 // 1 the run could not complete (a plugin failed to create or initialize);
@@ -13,6 +14,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "harness_cli.h"
 #include "host/loader.h"
 #include "host/run.h"
 
@@ -151,6 +153,8 @@ int main(int argc, char** argv) {
       ->default_val(spec.settings.max_wall_time);
   solve->add_flag("--json", json, "Print one JSON object");
 
+  trajbench::cli::HarnessCommands harness(app, plugin_dirs);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -161,6 +165,8 @@ int main(int argc, char** argv) {
     std::cerr << "trajbench: " << e.what() << "\n";
     return 2;
   }
+
+  if (auto code = harness.Dispatch(argc, argv)) return *code;
 
   Registry registry;
   registry.LoadAll(plugin_dirs);

@@ -87,6 +87,25 @@ std::string Describe(const PluginRecord& p) {
 
 }  // namespace
 
+std::string CapabilityGap(const ProblemInfo& info,
+                          const PluginRecord& transcription,
+                          const PluginRecord& solver) {
+  if (info.free_final_time &&
+      !(transcription.capabilities & kSupportsFreeFinalTime)) {
+    return Describe(transcription) + " does not support a free final time";
+  }
+  if (info.num_path > 0 &&
+      !(transcription.capabilities & kSupportsPathConstraints)) {
+    return Describe(transcription) + " does not support path constraints";
+  }
+  if ((solver.capabilities & kNeedsExactHessian) &&
+      !(transcription.capabilities & kProvidesHessian)) {
+    return Describe(solver) + " needs an exact Hessian, which " +
+           Describe(transcription) + " does not provide";
+  }
+  return "";
+}
+
 RunResult RunOne(const Registry& registry, const RunSpec& spec) {
   RunResult r;
   r.spec = spec;
@@ -160,18 +179,9 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
       r.native_message = why;
       return r;
     };
-    if (info.free_final_time &&
-        !(trans_rec.capabilities & kSupportsFreeFinalTime)) {
-      return skip(Describe(trans_rec) + " does not support a free final time");
-    }
-    if (info.num_path > 0 &&
-        !(trans_rec.capabilities & kSupportsPathConstraints)) {
-      return skip(Describe(trans_rec) + " does not support path constraints");
-    }
-    if ((solver_rec.capabilities & kNeedsExactHessian) &&
-        !(trans_rec.capabilities & kProvidesHessian)) {
-      return skip(Describe(solver_rec) + " needs an exact Hessian, which " +
-                  Describe(trans_rec) + " does not provide");
+    if (std::string gap = CapabilityGap(info, trans_rec, solver_rec);
+        !gap.empty()) {
+      return skip(gap);
     }
 
     auto transcription =

@@ -64,6 +64,13 @@ struct RunResult {
   std::string error;       // Why the run could not complete, if it could not.
 };
 
+// Why this transcription and solver cannot run this problem (free final
+// time, path constraints, exact Hessian), or empty if they can. The suite
+// runner asks it to skip cells before it starts a worker; RunOne asks it too.
+std::string CapabilityGap(const ProblemInfo& info,
+                          const PluginRecord& transcription,
+                          const PluginRecord& solver);
+
 // Runs one cell. Throws UsageError for bad requests (unknown plugin, option,
 // value, grid). Everything that happens after the request is valid is a
 // result: a failing solver, NaN from the dynamics, a plugin factory that

@@ -1,0 +1,28 @@
+// The harness subcommands of `trajbench`: run, merge, report, and the hidden
+// worker. Kept apart from main.cpp, which only dispatches.
+#ifndef TRAJBENCH_CLI_HARNESS_CLI_H_
+#define TRAJBENCH_CLI_HARNESS_CLI_H_
+
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace trajbench::cli {
+
+class HarnessCommands {
+ public:
+  // Adds the subcommands; --plugin-dir values go to `plugin_dirs`.
+  HarnessCommands(CLI::App& app, std::vector<std::string>& plugin_dirs);
+  // After parsing: the exit code of the harness subcommand that was given,
+  // or nullopt if none was.
+  std::optional<int> Dispatch(int argc, char** argv);
+
+ private:
+  struct State;
+  std::shared_ptr<State> s_;
+};
+
+}  // namespace trajbench::cli
+
+#endif  // TRAJBENCH_CLI_HARNESS_CLI_H_

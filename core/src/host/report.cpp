@@ -1,0 +1,370 @@
+#include "host/report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "host/store.h"
+
+namespace trajbench::host {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Num(const nlohmann::json& v) {
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string() && v == "inf") return kInf;
+  if (v.is_string() && v == "-inf") return -kInf;
+  return NAN;
+}
+
+std::string Str(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return "";
+  return v.dump();
+}
+
+std::string Sci(double v) {
+  return std::isnan(v) ? "-" : fmt::format("{:.2e}", v);
+}
+
+bool Success(const nlohmann::json& r) {
+  std::string s = Str(r["status"]);
+  return (s == "solved" || s == "acceptable") && Num(r["feasible"]) == 1;
+}
+
+struct Table {
+  std::string title;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
+std::string Markdown(const Table& t) {
+  std::string s = "### " + t.title + "\n\n|";
+  for (const auto& h : t.header) s += " " + h + " |";
+  s += "\n|";
+  for (size_t i = 0; i < t.header.size(); ++i) s += "---|";
+  s += "\n";
+  for (const auto& r : t.rows) {
+    s += "|";
+    for (const auto& c : r) s += " " + c + " |";
+    s += "\n";
+  }
+  return s + "\n";
+}
+
+std::string LatexEscape(const std::string& in) {
+  std::string s;
+  for (char c : in) {
+    if (c == '_' || c == '%' || c == '&' || c == '#' || c == '$') s += '\\';
+    s += c;
+  }
+  return s;
+}
+
+std::string Latex(const Table& t) {
+  std::string s = "% " + t.title + "\n\\begin{tabular}{" +
+                  std::string(t.header.size(), 'l') + "}\n\\hline\n";
+  for (size_t i = 0; i < t.header.size(); ++i) {
+    { if (i) s += " & "; s += LatexEscape(t.header[i]); }
+  }
+  s += " \\\\\n\\hline\n";
+  for (const auto& r : t.rows) {
+    for (size_t i = 0; i < r.size(); ++i) { if (i) s += " & "; s += LatexEscape(r[i]); }
+    s += " \\\\\n";
+  }
+  return s + "\\hline\n\\end{tabular}\n\n";
+}
+
+std::string CsvField(const std::string& f) {
+  if (f.find_first_of(",\"\n") == std::string::npos) return f;
+  std::string s = "\"";
+  for (char c : f) s += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return s + "\"";
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string Instance(const nlohmann::json& r) {
+  return fmt::format("{}|{}|N={}|seed={}|rep={}", Str(r["problem_label"]),
+                     Str(r["problem_params"]), Str(r["intervals"]),
+                     Str(r["seed"]), Str(r["repetition"]));
+}
+
+struct Data {
+  std::vector<nlohmann::json> runs;
+  std::vector<nlohmann::json> experiments;
+  std::vector<std::string> problems;  // In order of first appearance.
+  std::vector<std::string> methods;
+  Profile time_profile, iteration_profile;
+  std::vector<nlohmann::json> summary;
+};
+
+std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
+  double solve = Num(r["solve_time"]), cb = Num(r["callback_time"]);
+  std::string status = Str(r["status"]);
+  if (!Str(r["status_flag"]).empty()) status += " (!)";
+  std::vector<std::string> row = {
+      Str(r["intervals"]),
+      Str(r["method"]),
+      status,
+      std::isnan(Num(r["objective"])) ? "-"
+                                      : fmt::format("{:.8g}", Num(r["objective"])),
+      Sci(Num(r["objective_gap"])),
+      Sci(Num(r["defect_max"])),
+      Sci(Num(r["dense_defect_max"])),
+      Sci(Num(r["resim_error"])),
+      r["iterations"].is_null() ? "-" : Str(r["iterations"]),
+      std::isnan(solve) ? "-" : fmt::format("{:.4f}", solve),
+      solve > 0 && !std::isnan(cb) ? fmt::format("{:.1f}", 100 * cb / solve)
+                                   : "-"};
+  if (with_seed) {
+    row.insert(row.begin() + 1, Str(r["seed"]) + "/" + Str(r["repetition"]));
+  }
+  return row;
+}
+
+Data Collect(const std::string& db) {
+  Store store(db);
+  Data d;
+  d.runs = ReadRuns(store);
+  d.experiments = Query(store,
+                        "SELECT id, suite_name, suite_hash, host, cpu, cores, "
+                        "compiler, git_revision, jobs, shard, started, ended, "
+                        "state FROM experiments ORDER BY id");
+  std::set<std::string> seen_p, seen_m;
+  for (const auto& r : d.runs) {
+    if (seen_p.insert(Str(r["problem_label"])).second) {
+      d.problems.push_back(Str(r["problem_label"]));
+    }
+    if (seen_m.insert(Str(r["method"])).second) d.methods.push_back(Str(r["method"]));
+  }
+  std::sort(d.methods.begin(), d.methods.end());
+  std::map<std::string, std::map<std::string, double>> time, iters;
+  for (const auto& r : d.runs) {
+    if (Str(r["status"]) == "skipped") continue;
+    bool ok = Success(r);
+    time[Instance(r)][Str(r["method"])] = ok ? Num(r["solve_time"]) : kInf;
+    iters[Instance(r)][Str(r["method"])] =
+        ok ? std::max(1.0, Num(r["iterations"])) : kInf;
+  }
+  d.time_profile = PerformanceProfile(time);
+  d.iteration_profile = PerformanceProfile(iters);
+  for (const std::string& m : d.methods) {
+    int runs = 0, ok = 0, skipped = 0;
+    double log_sum = 0;
+    std::vector<double> gaps;
+    for (const auto& r : d.runs) {
+      if (Str(r["method"]) != m) continue;
+      if (Str(r["status"]) == "skipped") {
+        ++skipped;
+        continue;
+      }
+      ++runs;
+      bool success = Success(r);
+      ok += success;
+      double t = success ? Num(r["solve_time"]) : Num(r["time_limit"]);
+      if (std::isnan(t)) t = Num(r["time_limit"]);
+      log_sum += std::log(t + kTimeShift);
+      double g = Num(r["objective_gap"]);
+      if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
+    }
+    double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
+    d.summary.push_back({{"method", m},
+                         {"runs", runs},
+                         {"successes", ok},
+                         {"skipped", skipped},
+                         {"success_rate", runs ? double(ok) / runs : 0.0},
+                         {"time_sgm", std::isnan(sgm) ? nlohmann::json(nullptr)
+                                                      : nlohmann::json(sgm)},
+                         {"median_abs_gap", gaps.empty()
+                                                ? nlohmann::json(nullptr)
+                                                : nlohmann::json(Median(gaps))}});
+  }
+  return d;
+}
+
+std::vector<Table> Tables(const Data& d) {
+  std::vector<Table> tables;
+  bool with_seed = false;
+  for (const auto& r : d.runs) {
+    with_seed |= Num(r["seed"]) != 0 || Num(r["repetition"]) != 0;
+  }
+  for (const std::string& p : d.problems) {
+    Table t;
+    t.title = p;
+    t.header = {"N", "method", "status", "objective", "gap to reference",
+                "defect_max", "dense_defect_max", "resim_error", "iterations",
+                "solve [s]", "eval share [%]"};
+    if (with_seed) t.header.insert(t.header.begin() + 1, "seed/rep");
+    for (const auto& r : d.runs) {
+      if (Str(r["problem_label"]) == p) t.rows.push_back(CellRow(r, with_seed));
+    }
+    tables.push_back(std::move(t));
+  }
+  Table s;
+  s.title = fmt::format(
+      "Summary per method (success: solved or acceptable and feasible; time: "
+      "shifted geometric mean, shift {} s, failures at the time limit)",
+      kTimeShift);
+  s.header = {"method", "runs", "successes", "success rate", "time sgm [s]",
+              "median |gap|", "skipped"};
+  for (const auto& m : d.summary) {
+    s.rows.push_back(
+        {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
+         fmt::format("{:.0f}%", 100 * m["success_rate"].get<double>()),
+         m["time_sgm"].is_null() ? "-" : fmt::format("{:.4f}", m["time_sgm"].get<double>()),
+         m["median_abs_gap"].is_null() ? "-" : Sci(m["median_abs_gap"].get<double>()),
+         Str(m["skipped"])});
+  }
+  tables.push_back(std::move(s));
+  for (const auto* prof : {&d.time_profile, &d.iteration_profile}) {
+    Table t;
+    t.title = fmt::format(
+        "Performance profile, {} ({} instances): share of instances solved "
+        "within tau times the best method",
+        prof == &d.time_profile ? "solve time" : "iterations", prof->instances);
+    t.header = {"method"};
+    for (double tau : prof->taus) t.header.push_back(fmt::format("tau={:g}", tau));
+    for (size_t m = 0; m < prof->methods.size(); ++m) {
+      std::vector<std::string> row = {prof->methods[m]};
+      for (double v : prof->rho[m]) row.push_back(fmt::format("{:.2f}", v));
+      t.rows.push_back(std::move(row));
+    }
+    tables.push_back(std::move(t));
+  }
+  return tables;
+}
+
+std::string Preamble(const Data& d, const std::string& comment) {
+  std::string s;
+  bool concurrent = false;
+  for (const auto& r : d.runs) concurrent |= Num(r["concurrent"]) == 1;
+  for (const auto& e : d.experiments) {
+    s += fmt::format("{}experiment {}: suite {} ({}), {}, {} on {}, git {}, "
+                     "{} jobs{}, {}\n",
+                     comment, Str(e["id"]), Str(e["suite_name"]),
+                     Str(e["suite_hash"]), Str(e["state"]), Str(e["started"]),
+                     Str(e["host"]), Str(e["git_revision"]), Str(e["jobs"]),
+                     Str(e["shard"]).empty() ? "" : ", shard " + Str(e["shard"]),
+                     Str(e["cpu"]));
+  }
+  if (concurrent) {
+    s += comment +
+         "timings were taken with several runs in parallel: indicative only\n";
+  }
+  return s;
+}
+
+}  // namespace
+
+const std::vector<double>& ProfileTaus() {
+  static const std::vector<double> taus = {1, 1.25, 1.5, 2, 3, 5, 10, 100};
+  return taus;
+}
+
+Profile PerformanceProfile(
+    const std::map<std::string, std::map<std::string, double>>& cost) {
+  Profile p;
+  std::set<std::string> methods;
+  for (const auto& [inst, by_method] : cost) {
+    for (const auto& [m, c] : by_method) methods.insert(m);
+  }
+  p.methods.assign(methods.begin(), methods.end());
+  p.taus = ProfileTaus();
+  p.rho.assign(p.methods.size(), std::vector<double>(p.taus.size(), 0.0));
+  p.instances = static_cast<int>(cost.size());
+  if (cost.empty()) return p;
+  for (const auto& [inst, by_method] : cost) {
+    double best = kInf;
+    for (const auto& [m, c] : by_method) {
+      if (std::isfinite(c)) best = std::min(best, c);
+    }
+    for (size_t i = 0; i < p.methods.size(); ++i) {
+      auto it = by_method.find(p.methods[i]);
+      if (it == by_method.end() || !std::isfinite(it->second) ||
+          !std::isfinite(best)) {
+        continue;  // A method not run or failed on p never counts.
+      }
+      // Zero costs (a run timed at 0) tie with the best.
+      double ratio = best > 0 ? it->second / best : 1.0;
+      for (size_t k = 0; k < p.taus.size(); ++k) {
+        if (ratio <= p.taus[k] * (1 + 1e-12)) p.rho[i][k] += 1;
+      }
+    }
+  }
+  for (auto& row : p.rho) {
+    for (double& v : row) v /= p.instances;
+  }
+  return p;
+}
+
+std::string Report(const std::string& db, const std::string& format) {
+  if (format != "md" && format != "csv" && format != "json" &&
+      format != "latex") {
+    throw std::runtime_error("unknown format '" + format +
+                             "' (known: md, csv, json, latex)");
+  }
+  Data d = Collect(db);
+  if (format == "json") {
+    auto profile = [](const Profile& p) {
+      nlohmann::json j = {{"taus", p.taus}, {"instances", p.instances}};
+      for (size_t i = 0; i < p.methods.size(); ++i) j["rho"][p.methods[i]] = p.rho[i];
+      return j;
+    };
+    nlohmann::json j = {{"experiments", d.experiments},
+                        {"runs", d.runs},
+                        {"summary", d.summary},
+                        {"profiles",
+                         {{"time", profile(d.time_profile)},
+                          {"iterations", profile(d.iteration_profile)}}}};
+    return j.dump(2) + "\n";
+  }
+  if (format == "csv") {
+    std::vector<std::string> cols = {
+        "run_key",       "problem_label",   "problem_params", "intervals",
+        "method",        "transcription",   "solver",         "initializer",
+        "seed",          "repetition",      "status",         "native_message",
+        "objective",     "objective_true",  "objective_gap",  "defect_max",
+        "dense_defect_max", "collocation_error", "resim_error",
+        "bound_violation", "path_violation", "boundary_violation", "feasible",
+        "iterations",    "setup_time",      "solve_time",     "callback_time",
+        "solver_time",   "wall_time",       "concurrent"};
+    std::string s;
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (i) s += ",";
+      s += cols[i];
+    }
+    s += "\n";
+    for (const auto& r : d.runs) {
+      for (size_t i = 0; i < cols.size(); ++i) {
+        if (i) s += ",";
+        s += CsvField(Str(r[cols[i]]));
+      }
+      s += "\n";
+    }
+    return s;
+  }
+  std::string s;
+  if (format == "md") {
+    s = "## trajbench report: " + db + "\n\n" + Preamble(d, "- ") + "\n";
+    for (const Table& t : Tables(d)) s += Markdown(t);
+  } else {
+    s = Preamble(d, "% ");
+    for (const Table& t : Tables(d)) s += Latex(t);
+  }
+  return s;
+}
+
+}  // namespace trajbench::host

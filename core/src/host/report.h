@@ -1,0 +1,45 @@
+// Reports from a results database: per problem a table of the cells, a
+// summary per method, and Dolan-Moré performance profiles for solve time and
+// iterations (Dolan & Moré 2002, "Benchmarking optimization software with
+// performance profiles", Math. Program. 91).
+//
+// Success: status solved or acceptable AND feasible as the harness measures
+// it. Shifted geometric mean of time: exp(mean(log(t + s))) - s with
+// s = kTimeShift, failed runs counted at their time limit. Profiles: for
+// each instance p (problem with its parameters, N, seed, repetition) and
+// method m, r(p, m) = t(p, m) / min over methods of t(p, ·), infinite when m
+// failed; rho_m(tau) = share of instances with r(p, m) <= tau.
+#ifndef TRAJBENCH_HOST_REPORT_H_
+#define TRAJBENCH_HOST_REPORT_H_
+
+#include <nlohmann/json.hpp>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace trajbench::host {
+
+inline constexpr double kTimeShift = 0.01;  // Seconds.
+
+// The tau values at which profile tables are given.
+const std::vector<double>& ProfileTaus();
+
+// rho_m(tau) for every method (rows) and tau (ProfileTaus()), from a cost
+// per (instance, method), +inf or NaN for a failure. Methods and instances
+// are the keys of the maps.
+struct Profile {
+  std::vector<std::string> methods;
+  std::vector<double> taus;
+  std::vector<std::vector<double>> rho;  // [method][tau]
+  int instances = 0;
+};
+Profile PerformanceProfile(
+    const std::map<std::string, std::map<std::string, double>>& cost);
+
+// Reads the database and renders a report: format md, csv, json or latex.
+// Throws std::runtime_error for an unreadable database or unknown format.
+std::string Report(const std::string& db, const std::string& format);
+
+}  // namespace trajbench::host
+
+#endif  // TRAJBENCH_HOST_REPORT_H_

@@ -1,0 +1,239 @@
+#include "host/runner.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <set>
+
+#include "host/store.h"
+#include "host/suite.h"
+#include "host/worker.h"
+
+namespace trajbench::host {
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+std::string Clock(double seconds) {
+  long s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
+  return fmt::format("{}:{:02}", s / 60, s % 60);
+}
+
+bool Failed(const std::string& status) {
+  return status != "solved" && status != "acceptable" && status != "skipped";
+}
+
+std::string CellLine(const Cell& c) {
+  return fmt::format("{}  {:<24} N={:<4} {:<40} seed={} rep={}", c.key,
+                     c.problem.label, c.intervals, c.Method(), c.seed,
+                     c.repetition);
+}
+
+}  // namespace
+
+int RunSuite(const RunOptions& opt) {
+  Registry registry;
+  registry.LoadAll(opt.plugin_dirs);
+  Suite suite = LoadSuite(opt.suite, registry, DefaultSetDirs());
+
+  std::vector<Cell> cells = suite.cells;
+  if (!opt.filter.empty()) {
+    CellFilter filter(opt.filter);
+    std::vector<Cell> kept;
+    for (const Cell& c : cells) {
+      if (filter.Matches(c)) kept.push_back(c);
+    }
+    cells = std::move(kept);
+  }
+  if (!opt.shard.empty()) {
+    int k = 0, n = 0;
+    char extra = 0;
+    if (std::sscanf(opt.shard.c_str(), "%d/%d%c", &k, &n, &extra) != 2 ||
+        n < 1 || k < 1 || k > n) {
+      throw UsageError("--shard '" + opt.shard +
+                       "': expected K/N with 1 <= K <= N");
+    }
+    cells = Shard(cells, k, n);
+  }
+
+  int skipped = 0;
+  for (const Cell& c : cells) skipped += c.skip_reason.empty() ? 0 : 1;
+  if (opt.dry_run) {
+    fmt::print("suite {} ({}): {} cells, {} to run, {} skipped by capability, "
+               "{} excluded\n",
+               suite.name, suite.path, cells.size(), cells.size() - skipped,
+               skipped, suite.excluded);
+    for (const Cell& c : cells) {
+      if (c.skip_reason.empty()) fmt::print("  {}\n", CellLine(c));
+    }
+    if (skipped > 0) {
+      fmt::print("skipped:\n");
+      for (const Cell& c : cells) {
+        if (!c.skip_reason.empty()) {
+          fmt::print("  {}\n    {}\n", CellLine(c), c.skip_reason);
+        }
+      }
+    }
+    return 0;
+  }
+
+  std::string db = opt.db.empty()
+                       ? std::filesystem::path(opt.suite).stem().string() + ".db"
+                       : opt.db;
+  int jobs = opt.jobs > 0 ? opt.jobs
+                          : std::max(1, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
+  try {
+    Store store(db);
+    std::set<std::string> recorded;
+    if (opt.resume) recorded = store.RecordedKeys();
+    std::vector<Cell> todo;
+    for (const Cell& c : cells) {
+      if (!recorded.count(c.key)) todo.push_back(c);
+    }
+
+    ExperimentInfo info;
+    info.suite = &suite;
+    info.jobs = jobs;
+    info.shard = opt.shard;
+    info.filter = opt.filter;
+    info.resume = opt.resume;
+    info.command = opt.command;
+    info.plugins = nlohmann::json::array();
+    for (const auto& p : registry.plugins()) {
+      info.plugins.push_back({{"kind", PluginKindName(p.kind)},
+                              {"name", p.name},
+                              {"version", p.version},
+                              {"backend_version", p.backend_version},
+                              {"path", p.path}});
+    }
+    int64_t experiment = store.BeginExperiment(info);
+
+    struct sigaction sa {};
+    sa.sa_handler = OnSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;  // No SA_RESTART: poll returns at once.
+    struct sigaction old_int {}, old_term {};
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    g_stop = 0;
+
+    const bool live = opt.live_progress == 1 ||
+                      (opt.live_progress == -1 && isatty(STDERR_FILENO));
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                           start)
+          .count();
+    };
+    const size_t total = todo.size();
+    size_t done = 0, failures = 0;
+    double last_line = 0;
+    WorkerPool pool(SelfExecutable(), jobs, opt.trajectories);
+    auto progress = [&](bool final) {
+      double t = elapsed();
+      std::string eta = done > 0 && done < total
+                            ? Clock(t / done * (total - done))
+                            : std::string("-");
+      std::string line =
+          fmt::format("[{}/{}] {} failed, {} running, elapsed {}, ETA {}",
+                      done, total, failures, pool.running(), Clock(t), eta);
+      if (live) {
+        std::cerr << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
+      } else if (final || t - last_line >= opt.progress_interval) {
+        std::cerr << line << "\n";
+        last_line = t;
+      }
+    };
+    auto record = [&](const Outcome& o) {
+      store.RecordRun(experiment, o, jobs);
+      ++done;
+      std::string status = o.result.value("status", "error");
+      if (Failed(status)) {
+        ++failures;
+        if (!live) {
+          std::cerr << fmt::format("  {} {} N={} {}: {}\n", status,
+                                   o.cell.problem.label, o.cell.intervals,
+                                   o.cell.Method(),
+                                   o.result.value("native_message", ""));
+        }
+      }
+    };
+
+    std::cerr << fmt::format(
+        "trajbench run: suite {}: {} cells ({} already recorded), {} jobs{}, "
+        "database {}\n",
+        suite.name, cells.size(), cells.size() - total, jobs,
+        jobs > 1 ? " (timings taken under concurrency)" : "", db);
+    size_t next = 0;
+    while (!g_stop && (next < todo.size() || !pool.empty())) {
+      while (!g_stop && next < todo.size() && !pool.full()) {
+        const Cell& c = todo[next++];
+        if (!c.skip_reason.empty()) {
+          Outcome o;
+          o.cell = c;
+          o.result = {{"status", "skipped"}, {"native_message", c.skip_reason}};
+          record(o);
+          continue;
+        }
+        std::vector<std::string> libs;
+        for (auto [kind, name] :
+             std::vector<std::pair<PluginKind, std::string>>{
+                 {PluginKind::kProblem, c.problem.name},
+                 {PluginKind::kTranscription, c.transcription.name},
+                 {PluginKind::kSolver, c.solver.name},
+                 {PluginKind::kInitializer, c.initializer.name}}) {
+          const std::string& path = registry.Require(kind, name).path;
+          if (std::find(libs.begin(), libs.end(), path) == libs.end()) {
+            libs.push_back(path);
+          }
+        }
+        pool.Start(c, libs);
+      }
+      if (pool.empty()) continue;
+      for (const Outcome& o : pool.Wait(1.0)) {
+        // Workers run in their own process group: a Ctrl-C does not reach
+        // them, so a run that ended is a result even after the signal.
+        record(o);
+      }
+      progress(false);
+    }
+    const bool interrupted = g_stop != 0;
+    pool.KillAll();
+    progress(true);
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    store.EndExperiment(experiment, interrupted ? "interrupted" : "completed");
+    std::cerr << fmt::format(
+        "trajbench run: {} {} runs ({} failed) in {}; database {}\n",
+        interrupted ? "interrupted after" : "recorded", done, failures,
+        Clock(elapsed()), db);
+    return interrupted ? 130 : 0;
+  } catch (const StoreError& e) {
+    std::cerr << "trajbench: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+int MergeDatabases(const std::string& out, const std::vector<std::string>& in) {
+  try {
+    Store store(out);
+    for (const std::string& path : in) {
+      store.Merge(path);
+      std::cerr << "trajbench merge: " << path << " merged into " << out << "\n";
+    }
+    return 0;
+  } catch (const StoreError& e) {
+    std::cerr << "trajbench merge: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace trajbench::host

@@ -1,0 +1,39 @@
+// The suite runner behind `trajbench run`, and `trajbench merge`.
+#ifndef TRAJBENCH_HOST_RUNNER_H_
+#define TRAJBENCH_HOST_RUNNER_H_
+
+#include <string>
+#include <vector>
+
+namespace trajbench::host {
+
+struct RunOptions {
+  std::string suite;
+  std::string db;      // Default: <suite stem>.db in the working directory.
+  int jobs = 0;        // 0: the number of cores.
+  bool resume = false;  // Run only keys not yet in the database.
+  std::string shard;   // "K/N", 1 <= K <= N, or empty.
+  std::string filter;  // CellFilter expression, or empty.
+  bool dry_run = false;
+  bool trajectories = true;  // Store each run's trajectory.
+  // Progress: -1 auto (a live line on a terminal), 0 plain lines, 1 live.
+  int live_progress = -1;
+  double progress_interval = 10;  // Seconds between plain progress lines.
+  std::vector<std::string> plugin_dirs;
+  std::string command;  // For the experiment's record.
+};
+
+// Runs a suite. Returns the exit code: 0 completed (whatever the runs'
+// statuses), 130 interrupted (SIGINT/SIGTERM: finished runs are kept and the
+// experiment is marked interrupted), 1 the store failed. Throws UsageError
+// (exit 2) for a malformed suite, filter or shard.
+int RunSuite(const RunOptions& options);
+
+// Merges databases into `out` (created if missing). Returns 0, or 1 with a
+// message on stderr when a run key conflicts (nothing of that input is
+// merged).
+int MergeDatabases(const std::string& out, const std::vector<std::string>& in);
+
+}  // namespace trajbench::host
+
+#endif  // TRAJBENCH_HOST_RUNNER_H_

@@ -1,0 +1,517 @@
+#include "host/store.h"
+
+#include <fmt/format.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <ctime>
+#include <functional>
+#include <limits>
+
+#include "host/provenance.h"
+
+namespace trajbench::host {
+namespace {
+
+// Bumped when the schema changes; a database of another version is refused.
+constexpr int kSchemaVersion = 1;
+
+const char* kSchema = R"SQL(
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
+CREATE TABLE IF NOT EXISTS experiments (
+  id INTEGER PRIMARY KEY,
+  suite_name TEXT, suite_path TEXT, suite_hash TEXT, suite_text TEXT,
+  host TEXT, cpu TEXT, cores INTEGER, compiler TEXT, build_tag TEXT,
+  git_revision TEXT, trajbench_version TEXT, plugins TEXT,
+  jobs INTEGER, shard TEXT, filter TEXT, resume INTEGER, command TEXT,
+  cells INTEGER, started TEXT, ended TEXT, state TEXT);
+CREATE TABLE IF NOT EXISTS iterations (
+  run_key TEXT, iteration INTEGER, objective REAL,
+  primal_infeasibility REAL, dual_infeasibility REAL, mu REAL,
+  primal_step REAL, dual_step REAL,
+  PRIMARY KEY (run_key, iteration));
+CREATE TABLE IF NOT EXISTS trajectories (
+  run_key TEXT PRIMARY KEY, nx INTEGER, nu INTEGER,
+  t TEXT, x TEXT, u TEXT);
+)SQL";
+
+std::string Now() {
+  std::time_t now = std::time(nullptr);
+  char stamp[64];
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return stamp;
+}
+
+class Statement {
+ public:
+  Statement(sqlite3* db, const std::string& sql) {
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK) {
+      throw StoreError(fmt::format("SQL error: {} in: {}", sqlite3_errmsg(db),
+                                   sql.substr(0, 200)));
+    }
+  }
+  ~Statement() { sqlite3_finalize(s_); }
+  void Bind(int i, const nlohmann::json& v) {
+    if (v.is_null()) {
+      sqlite3_bind_null(s_, i);
+    } else if (v.is_boolean()) {
+      sqlite3_bind_int64(s_, i, v.get<bool>() ? 1 : 0);
+    } else if (v.is_number_integer()) {
+      sqlite3_bind_int64(s_, i, v.get<int64_t>());
+    } else if (v.is_number()) {
+      sqlite3_bind_double(s_, i, v.get<double>());
+    } else if (v.is_string()) {
+      const std::string& s = v.get_ref<const std::string&>();
+      sqlite3_bind_text(s_, i, s.c_str(), static_cast<int>(s.size()),
+                        SQLITE_TRANSIENT);
+    } else {
+      std::string s = v.dump();
+      sqlite3_bind_text(s_, i, s.c_str(), static_cast<int>(s.size()),
+                        SQLITE_TRANSIENT);
+    }
+  }
+  bool Step(sqlite3* db) {
+    int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw StoreError(std::string("SQL error: ") + sqlite3_errmsg(db));
+  }
+  nlohmann::json Column(int i) {
+    switch (sqlite3_column_type(s_, i)) {
+      case SQLITE_INTEGER:
+        return sqlite3_column_int64(s_, i);
+      case SQLITE_FLOAT: {
+        double d = sqlite3_column_double(s_, i);
+        if (std::isinf(d)) return d > 0 ? "inf" : "-inf";
+        return d;
+      }
+      case SQLITE_TEXT:
+        return std::string(
+            reinterpret_cast<const char*>(sqlite3_column_text(s_, i)));
+      default:
+        return nullptr;
+    }
+  }
+  sqlite3_stmt* get() { return s_; }
+
+ private:
+  sqlite3_stmt* s_ = nullptr;
+};
+
+// A figure from the worker's JSON: numbers stay numbers; "inf" strings
+// become infinities; anything else null.
+nlohmann::json Figure(const nlohmann::json& r, const char* key) {
+  auto it = r.find(key);
+  if (it == r.end() || it->is_null()) return nullptr;
+  if (it->is_string()) {
+    if (*it == "inf") return std::numeric_limits<double>::infinity();
+    if (*it == "-inf") return -std::numeric_limits<double>::infinity();
+    return nullptr;
+  }
+  return *it;
+}
+
+nlohmann::json Sub(const nlohmann::json& r, const char* a, const char* b) {
+  auto it = r.find(a);
+  if (it == r.end() || !it->is_object()) return nullptr;
+  return Figure(*it, b);
+}
+
+nlohmann::json OptionsJson(const OptionList& o) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, v] : o) j[k] = v;
+  return j.dump();
+}
+
+using Extract = std::function<nlohmann::json(const Outcome&, int jobs)>;
+
+struct ColumnDef {
+  RunColumn column;
+  Extract extract;
+};
+
+const std::vector<ColumnDef>& ColumnDefs() {
+  static const std::vector<ColumnDef> defs = [] {
+    std::vector<ColumnDef> d;
+    auto cell = [&](const char* name, const char* type,
+                    std::function<nlohmann::json(const Cell&)> f) {
+      d.push_back({{name, type}, [f](const Outcome& o, int) { return f(o.cell); }});
+    };
+    auto fig = [&](const char* name, const char* type) {
+      d.push_back({{name, type},
+                   [name](const Outcome& o, int) { return Figure(o.result, name); }});
+    };
+    auto text = [&](const char* name) {
+      d.push_back({{name, "TEXT"}, [name](const Outcome& o, int) -> nlohmann::json {
+                     auto it = o.result.find(name);
+                     if (it == o.result.end() || !it->is_string()) return "";
+                     return *it;
+                   }});
+    };
+    d.push_back({{"run_key", "TEXT PRIMARY KEY"},
+                 [](const Outcome& o, int) { return o.cell.key; }});
+    d.push_back({{"experiment_id", "INTEGER"},
+                 [](const Outcome&, int) { return nullptr; }});  // Bound apart.
+    cell("problem", "TEXT", [](const Cell& c) { return c.problem.name; });
+    cell("problem_label", "TEXT", [](const Cell& c) { return c.problem.label; });
+    cell("problem_set", "TEXT", [](const Cell& c) { return c.problem_set; });
+    cell("problem_params", "TEXT",
+         [](const Cell& c) { return OptionsJson(c.problem.options); });
+    cell("transcription", "TEXT", [](const Cell& c) { return c.transcription.name; });
+    cell("transcription_label", "TEXT",
+         [](const Cell& c) { return c.transcription.label; });
+    cell("transcription_options", "TEXT",
+         [](const Cell& c) { return OptionsJson(c.transcription.options); });
+    cell("solver", "TEXT", [](const Cell& c) { return c.solver.name; });
+    cell("solver_label", "TEXT", [](const Cell& c) { return c.solver.label; });
+    cell("solver_options", "TEXT",
+         [](const Cell& c) { return OptionsJson(c.solver.options); });
+    cell("initializer", "TEXT", [](const Cell& c) { return c.initializer.name; });
+    cell("initializer_label", "TEXT",
+         [](const Cell& c) { return c.initializer.label; });
+    cell("initializer_options", "TEXT",
+         [](const Cell& c) { return OptionsJson(c.initializer.options); });
+    cell("method", "TEXT", [](const Cell& c) { return c.Method(); });
+    cell("intervals", "INTEGER", [](const Cell& c) { return c.intervals; });
+    cell("seed", "INTEGER", [](const Cell& c) { return c.seed; });
+    cell("repetition", "INTEGER", [](const Cell& c) { return c.repetition; });
+    cell("optimality_tolerance", "REAL",
+         [](const Cell& c) { return c.settings.optimality_tolerance; });
+    cell("feasibility_tolerance", "REAL",
+         [](const Cell& c) { return c.settings.feasibility_tolerance; });
+    cell("max_iterations", "INTEGER",
+         [](const Cell& c) { return c.settings.max_iterations; });
+    cell("solver_time_limit", "REAL",
+         [](const Cell& c) { return c.settings.max_wall_time; });
+    cell("metric_feasibility_tolerance", "REAL",
+         [](const Cell& c) { return c.metric_feasibility_tolerance; });
+    cell("time_limit", "REAL", [](const Cell& c) { return c.time_limit; });
+    cell("memory_limit_mb", "REAL", [](const Cell& c) { return c.memory_limit_mb; });
+    cell("objective_tolerance", "REAL",
+         [](const Cell& c) { return c.objective_tolerance; });
+    text("status");
+    fig("native_status", "INTEGER");
+    text("native_message");
+    text("status_flag");
+    text("error");
+    text("metric_error");
+    fig("feasible", "INTEGER");
+    for (const char* m :
+         {"objective", "objective_true", "objective_gap", "defect_max",
+          "dense_defect_max", "collocation_error", "resim_error",
+          "resim_final_error", "bound_violation", "path_violation",
+          "boundary_violation", "state_error", "control_error"}) {
+      fig(m, "REAL");
+    }
+    fig("iterations", "INTEGER");
+    for (const char* m : {"setup_time", "init_time", "solve_time",
+                          "callback_time", "solver_time"}) {
+      fig(m, "REAL");
+    }
+    for (auto [col, key] : std::vector<std::pair<const char*, const char*>>{
+             {"eval_f", "f"},
+             {"eval_grad_f", "grad_f"},
+             {"eval_g", "g"},
+             {"eval_jacobian", "jacobian"},
+             {"eval_hessian", "hessian"}}) {
+      d.push_back({{col, "INTEGER"}, [key](const Outcome& o, int) {
+                     return Sub(o.result, "evaluations", key);
+                   }});
+    }
+    for (auto [col, key] : std::vector<std::pair<const char*, const char*>>{
+             {"nlp_variables", "variables"},
+             {"nlp_constraints", "constraints"},
+             {"nlp_jacobian_nonzeros", "jacobian_nonzeros"},
+             {"nlp_hessian_nonzeros", "hessian_nonzeros"}}) {
+      d.push_back({{col, "INTEGER"}, [key](const Outcome& o, int) {
+                     return Sub(o.result, "nlp", key);
+                   }});
+    }
+    for (const char* j : {"options", "solver_settings", "plugins"}) {
+      d.push_back({{j == std::string("options") ? "resolved_options" : j, "TEXT"},
+                   [j](const Outcome& o, int) -> nlohmann::json {
+                     auto it = o.result.find(j);
+                     if (it == o.result.end()) return nullptr;
+                     return it->dump();
+                   }});
+    }
+    d.push_back({{"wall_time", "REAL"},
+                 [](const Outcome& o, int) { return o.wall_time; }});
+    d.push_back({{"exit_code", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
+                   if (o.exit_code < 0) return nullptr;
+                   return o.exit_code;
+                 }});
+    d.push_back({{"signal", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
+                   if (o.signal == 0) return nullptr;
+                   return o.signal;
+                 }});
+    d.push_back({{"stderr_tail", "TEXT"},
+                 [](const Outcome& o, int) { return o.stderr_tail; }});
+    d.push_back({{"jobs", "INTEGER"}, [](const Outcome&, int jobs) { return jobs; }});
+    // Timings taken while other workers ran on the same machine.
+    d.push_back({{"concurrent", "INTEGER"},
+                 [](const Outcome&, int jobs) { return jobs > 1 ? 1 : 0; }});
+    d.push_back({{"host", "TEXT"},
+                 [](const Outcome&, int) { return Provenance().value("host", ""); }});
+    d.push_back({{"finished", "TEXT"}, [](const Outcome&, int) { return Now(); }});
+    return d;
+  }();
+  return defs;
+}
+
+}  // namespace
+
+const std::vector<RunColumn>& RunColumns() {
+  static const std::vector<RunColumn> cols = [] {
+    std::vector<RunColumn> c;
+    for (const auto& d : ColumnDefs()) c.push_back(d.column);
+    return c;
+  }();
+  return cols;
+}
+
+Store::Store(const std::string& path) : path_(path) {
+  if (sqlite3_open(path.c_str(), &db_) != SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StoreError(fmt::format("cannot open database '{}': {}", path, msg));
+  }
+  sqlite3_busy_timeout(db_, 10000);
+  try {
+    Exec("PRAGMA journal_mode=WAL");
+    // NORMAL in WAL mode: a committed run survives the process being killed
+    // (only a power loss can lose the last transactions).
+    Exec("PRAGMA synchronous=NORMAL");
+    Exec(kSchema);
+    std::string cols;
+    for (const RunColumn& c : RunColumns()) {
+      cols += fmt::format("{}{} {}", cols.empty() ? "" : ", ", c.name, c.type);
+    }
+    Exec("CREATE TABLE IF NOT EXISTS runs (" + cols + ")");
+    auto v = Query(*this, "SELECT value FROM meta WHERE key = 'schema_version'");
+    if (v.empty()) {
+      Exec(fmt::format(
+          "INSERT INTO meta VALUES ('schema_version', '{}')", kSchemaVersion));
+    } else if (v[0]["value"] != std::to_string(kSchemaVersion)) {
+      throw StoreError(fmt::format(
+          "database '{}' has schema version {}, this trajbench writes {}",
+          path, v[0]["value"].dump(), kSchemaVersion));
+    }
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+Store::~Store() {
+  if (db_ != nullptr) sqlite3_close(db_);
+}
+
+void Store::Exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw StoreError(fmt::format("{}: {}", path_, msg));
+  }
+}
+
+std::vector<nlohmann::json> Query(Store& store, const std::string& sql) {
+  Statement s(store.db(), sql);
+  std::vector<nlohmann::json> rows;
+  int n = sqlite3_column_count(s.get());
+  while (s.Step(store.db())) {
+    nlohmann::json row = nlohmann::json::object();
+    for (int i = 0; i < n; ++i) {
+      row[sqlite3_column_name(s.get(), i)] = s.Column(i);
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::vector<nlohmann::json> ReadRuns(Store& store, const std::string& where) {
+  return Query(store, "SELECT * FROM runs" +
+                          (where.empty() ? "" : " WHERE " + where) +
+                          " ORDER BY problem, problem_label, intervals, method, "
+                          "seed, repetition, run_key");
+}
+
+int64_t Store::BeginExperiment(const ExperimentInfo& info) {
+  const nlohmann::json& p = Provenance();
+  Statement s(db_,
+              "INSERT INTO experiments (suite_name, suite_path, suite_hash, "
+              "suite_text, host, cpu, cores, compiler, build_tag, git_revision, "
+              "trajbench_version, plugins, jobs, shard, filter, resume, "
+              "command, cells, started, state) VALUES (?, ?, ?, ?, ?, ?, ?, ?, "
+              "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running')");
+  std::vector<nlohmann::json> v = {
+      info.suite->name,       info.suite->path,
+      info.suite->hash,       info.suite->text,
+      p.value("host", ""),    p.value("cpu", ""),
+      p.value("cores", 0),    p.value("compiler", ""),
+      p.value("build_tag", ""), p.value("git_revision", ""),
+      p.value("trajbench_version", ""), info.plugins.dump(),
+      info.jobs,              info.shard,
+      info.filter,            info.resume ? 1 : 0,
+      info.command,           static_cast<int64_t>(info.suite->cells.size()),
+      Now()};
+  for (size_t i = 0; i < v.size(); ++i) s.Bind(static_cast<int>(i + 1), v[i]);
+  s.Step(db_);
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void Store::EndExperiment(int64_t id, const std::string& state) {
+  Statement s(db_, "UPDATE experiments SET ended = ?, state = ? WHERE id = ?");
+  s.Bind(1, Now());
+  s.Bind(2, state);
+  s.Bind(3, id);
+  s.Step(db_);
+}
+
+std::set<std::string> Store::RecordedKeys() {
+  std::set<std::string> keys;
+  for (const auto& r : Query(*this, "SELECT run_key FROM runs")) {
+    keys.insert(r["run_key"].get<std::string>());
+  }
+  return keys;
+}
+
+void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
+  const auto& defs = ColumnDefs();
+  std::string names, marks;
+  for (const auto& d : defs) {
+    names += names.empty() ? "" : ", ";
+ names += std::string(d.column.name);
+    marks += marks.empty() ? "?" : ", ?";
+  }
+  Exec("BEGIN IMMEDIATE");
+  try {
+    {
+      Statement s(db_, "INSERT OR REPLACE INTO runs (" + names + ") VALUES (" +
+                           marks + ")");
+      for (size_t i = 0; i < defs.size(); ++i) {
+        nlohmann::json v = std::string(defs[i].column.name) == "experiment_id"
+                               ? nlohmann::json(experiment)
+                               : defs[i].extract(o, jobs);
+        s.Bind(static_cast<int>(i + 1), v);
+      }
+      s.Step(db_);
+    }
+    {
+      Statement del(db_, "DELETE FROM iterations WHERE run_key = ?");
+      del.Bind(1, o.cell.key);
+      del.Step(db_);
+      Statement del2(db_, "DELETE FROM trajectories WHERE run_key = ?");
+      del2.Bind(1, o.cell.key);
+      del2.Step(db_);
+    }
+    auto h = o.result.find("history");
+    if (h != o.result.end() && h->is_array()) {
+      Statement s(db_, "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+      for (const auto& rec : *h) {
+        sqlite3_reset(s.get());
+        s.Bind(1, o.cell.key);
+        for (size_t i = 0; i < 7 && i < rec.size(); ++i) {
+          s.Bind(static_cast<int>(i + 2),
+                 rec[i].is_number() ? rec[i] : nlohmann::json(nullptr));
+        }
+        s.Step(db_);
+      }
+    }
+    auto t = o.result.find("trajectory");
+    if (t != o.result.end() && t->is_object()) {
+      Statement s(db_, "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?)");
+      s.Bind(1, o.cell.key);
+      s.Bind(2, t->value("nx", 0));
+      s.Bind(3, t->value("nu", 0));
+      s.Bind(4, (*t)["t"].dump());
+      s.Bind(5, (*t)["x"].dump());
+      s.Bind(6, (*t)["u"].dump());
+      s.Step(db_);
+    }
+    Exec("COMMIT");
+  } catch (...) {
+    Exec("ROLLBACK");
+    throw;
+  }
+}
+
+void Store::Merge(const std::string& other) {
+  if (access(other.c_str(), R_OK) != 0) {
+    throw StoreError(fmt::format("cannot read database '{}'", other));
+  }
+  {
+    // Opening checks the schema version of the input.
+    Store in(other);
+  }
+  Statement attach(db_, "ATTACH DATABASE ? AS src");
+  attach.Bind(1, other);
+  attach.Step(db_);
+  try {
+    std::string same;
+    for (const RunColumn& c : RunColumns()) {
+      if (std::string(c.name) == "experiment_id") continue;
+      same += fmt::format("{}o.{} IS i.{}", same.empty() ? "" : " AND ",
+                          c.name, c.name);
+    }
+    auto conflicts = Query(
+        *this, "SELECT i.run_key AS run_key FROM src.runs i JOIN main.runs o "
+               "ON o.run_key = i.run_key WHERE NOT (" + same + ") LIMIT 10");
+    if (!conflicts.empty()) {
+      std::string keys;
+      for (const auto& c : conflicts) {
+        keys += ' ';
+        keys += c["run_key"].get<std::string>();
+      }
+      throw StoreError(fmt::format(
+          "'{}' has runs whose key is already recorded with different "
+          "results:{}", other, keys));
+    }
+    Exec("BEGIN IMMEDIATE");
+    try {
+      int64_t offset = 0;
+      for (const auto& r : Query(*this, "SELECT COALESCE(MAX(id), 0) AS m FROM main.experiments")) {
+        offset = r["m"].get<int64_t>();
+      }
+      std::string ecols =
+          "suite_name, suite_path, suite_hash, suite_text, host, cpu, cores, "
+          "compiler, build_tag, git_revision, trajbench_version, plugins, jobs, "
+          "shard, filter, resume, command, cells, started, ended, state";
+      Exec(fmt::format("INSERT INTO main.experiments (id, {0}) SELECT id + {1}, "
+                       "{0} FROM src.experiments",
+                       ecols, offset));
+      std::string rcols;
+      for (const RunColumn& c : RunColumns()) {
+        rcols += rcols.empty() ? "" : ", ";
+ rcols += std::string(c.name);
+      }
+      std::string sel;
+      for (const RunColumn& c : RunColumns()) {
+        sel += sel.empty() ? "" : ", ";
+ sel += (std::string(c.name) == "experiment_id"
+                    ? fmt::format("experiment_id + {}", offset)
+                    : std::string(c.name));
+      }
+      Exec(fmt::format("INSERT OR IGNORE INTO main.runs ({}) SELECT {} FROM "
+                       "src.runs",
+                       rcols, sel));
+      Exec("INSERT OR IGNORE INTO main.iterations SELECT * FROM src.iterations");
+      Exec("INSERT OR IGNORE INTO main.trajectories SELECT * FROM "
+           "src.trajectories");
+      Exec("COMMIT");
+    } catch (...) {
+      Exec("ROLLBACK");
+      throw;
+    }
+  } catch (...) {
+    Exec("DETACH DATABASE src");
+    throw;
+  }
+  Exec("DETACH DATABASE src");
+}
+
+}  // namespace trajbench::host

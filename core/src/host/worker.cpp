@@ -1,0 +1,299 @@
+#include "host/worker.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+#include <iterator>
+#include <new>
+#include <set>
+
+namespace trajbench::host {
+namespace {
+
+// Called by operator new when memory runs out (RLIMIT_AS): a plugin that
+// catches std::bad_alloc must not turn exhaustion into some other status.
+void OutOfMemory() {
+  static const char msg[] = "trajbench worker: out of memory\n";
+  ssize_t ignored = write(2, msg, sizeof msg - 1);
+  (void)ignored;
+  _exit(kExitOutOfMemory);
+}
+
+nlohmann::json TrajectoryJson(const Trajectory& t) {
+  return {{"nx", t.nx}, {"nu", t.nu}, {"t", t.t}, {"x", t.x}, {"u", t.u}};
+}
+
+nlohmann::json Failure(const std::string& status, const std::string& message) {
+  return {{"status", status}, {"native_message", message}, {"error", message}};
+}
+
+std::string Tail(const std::string& s) {
+  return s.size() <= kStderrTail ? s : s.substr(s.size() - kStderrTail);
+}
+
+}  // namespace
+
+std::string SelfExecutable() {
+  char buf[4096];
+  ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "trajbench";
+  return std::string(buf, n);
+}
+
+int WorkerMain() {
+  std::set_new_handler(OutOfMemory);
+  nlohmann::json out;
+  try {
+    nlohmann::json request = nlohmann::json::parse(std::cin);
+    Cell cell = Cell::FromJson(request.at("cell"));
+    Registry registry;
+    for (const auto& lib : request.at("libraries")) {
+      registry.LoadLibrary(lib.get<std::string>());
+    }
+    for (const auto& f : registry.failures()) {
+      std::cerr << "trajbench worker: " << f.path << ": " << f.reason << "\n";
+    }
+    RunResult result = RunOne(registry, cell.ToRunSpec());
+    out = ToJson(result);
+    if (request.value("trajectory", false) && !result.trajectory.t.empty()) {
+      out["trajectory"] = TrajectoryJson(result.trajectory);
+    }
+  } catch (const UsageError& e) {
+    out = Failure("error", e.what());
+  } catch (const std::bad_alloc&) {
+    OutOfMemory();
+  } catch (const std::exception& e) {
+    out = Failure("error", std::string("worker: ") + e.what());
+  }
+  std::cout << out.dump() << std::endl;
+  return 0;
+}
+
+WorkerPool::WorkerPool(std::string executable, int jobs, bool store_trajectory)
+    : executable_(std::move(executable)),
+      jobs_(jobs < 1 ? 1 : jobs),
+      store_trajectory_(store_trajectory) {}
+
+WorkerPool::~WorkerPool() { KillAll(); }
+
+void WorkerPool::Start(const Cell& cell,
+                       const std::vector<std::string>& libraries) {
+  int in[2], out[2], err[2];
+  if (pipe2(in, O_CLOEXEC) != 0 || pipe2(out, O_CLOEXEC) != 0 ||
+      pipe2(err, O_CLOEXEC) != 0) {
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  }
+  std::string exe = executable_;
+  pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Child: its own process group, so that a terminal's Ctrl-C reaches only
+    // the parent (which then stops the workers) and a kill reaches every
+    // process the plugin may have started.
+    setpgid(0, 0);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGPIPE, SIG_DFL);
+    dup2(in[0], 0);
+    dup2(out[1], 1);
+    dup2(err[1], 2);
+    if (cell.memory_limit_mb > 0) {
+      rlimit lim;
+      lim.rlim_cur = lim.rlim_max =
+          static_cast<rlim_t>(cell.memory_limit_mb * 1024.0 * 1024.0);
+      setrlimit(RLIMIT_AS, &lim);
+    }
+    char arg0[] = "trajbench";
+    char arg1[] = "worker";
+    char* argv[] = {arg0, arg1, nullptr};
+    execv(exe.c_str(), argv);
+    _exit(127);
+  }
+  setpgid(pid, pid);  // Also from the parent: no race with kill(-pid).
+  close(in[0]);
+  close(out[1]);
+  close(err[1]);
+  nlohmann::json request = {{"cell", cell.ToJson()},
+                            {"libraries", libraries},
+                            {"trajectory", store_trajectory_}};
+  std::string text = request.dump() + "\n";
+  // Small (a few kB): fits the pipe buffer, so this does not block. A worker
+  // that died at once gives EPIPE, which Finish reports.
+  size_t off = 0;
+  while (off < text.size()) {
+    ssize_t n = write(in[1], text.data() + off, text.size() - off);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    off += n;
+  }
+  close(in[1]);
+  fcntl(out[0], F_SETFL, O_NONBLOCK);
+  fcntl(err[0], F_SETFL, O_NONBLOCK);
+  Child c;
+  c.cell = cell;
+  c.pid = pid;
+  c.out_fd = out[0];
+  c.err_fd = err[0];
+  c.start = Clock::now();
+  c.deadline = c.start + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(cell.time_limit));
+  running_.push_back(std::move(c));
+}
+
+namespace {
+
+// Reads what is available; false at end of file.
+bool Drain(int fd, std::string* into) {
+  char buf[65536];
+  while (true) {
+    ssize_t n = read(fd, buf, sizeof buf);
+    if (n > 0) {
+      into->append(buf, n);
+      continue;
+    }
+    if (n == 0) return false;
+    if (errno == EINTR) continue;
+    return true;  // EAGAIN: open, nothing more now.
+  }
+}
+
+}  // namespace
+
+std::vector<Outcome> WorkerPool::Wait(double seconds) {
+  std::vector<pollfd> fds;
+  for (const Child& c : running_) {
+    if (c.out_fd >= 0) fds.push_back({c.out_fd, POLLIN, 0});
+    if (c.err_fd >= 0) fds.push_back({c.err_fd, POLLIN, 0});
+  }
+  // Wake for the nearest deadline too.
+  auto now = Clock::now();
+  double wait = seconds;
+  for (const Child& c : running_) {
+    auto next = c.terminated ? c.kill_at : c.deadline;
+    wait = std::min(wait, std::chrono::duration<double>(next - now).count());
+  }
+  int ms = static_cast<int>(std::ceil(std::max(0.0, std::min(wait, 0.25)) * 1000));
+  if (!fds.empty()) {
+    poll(fds.data(), fds.size(), ms);  // EINTR: the caller checks its flag.
+  } else if (ms > 0) {
+    usleep(ms * 1000);
+  }
+
+  std::vector<Outcome> done;
+  now = Clock::now();
+  for (size_t i = 0; i < running_.size();) {
+    Child& c = running_[i];
+    if (c.out_fd >= 0 && !Drain(c.out_fd, &c.out)) {
+      close(c.out_fd);
+      c.out_fd = -1;
+    }
+    if (c.err_fd >= 0) {
+      if (!Drain(c.err_fd, &c.err)) {
+        close(c.err_fd);
+        c.err_fd = -1;
+      }
+      // Keep memory bounded for chatty plugins.
+      if (c.err.size() > 4 * kStderrTail) c.err = Tail(c.err);
+    }
+    if (!c.terminated && now >= c.deadline) {
+      kill(-c.pid, SIGTERM);
+      c.terminated = true;
+      c.kill_at = now + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(c.cell.grace));
+    } else if (c.terminated && !c.killed && now >= c.kill_at) {
+      kill(-c.pid, SIGKILL);
+      c.killed = true;
+    }
+    int status = 0;
+    pid_t r = waitpid(c.pid, &status, WNOHANG);
+    if (r == c.pid) {
+      // Whatever the worker left in its pipes is there now; stragglers it
+      // started are killed so that nothing holds the pipes open.
+      kill(-c.pid, SIGKILL);
+      if (c.out_fd >= 0) Drain(c.out_fd, &c.out);
+      if (c.err_fd >= 0) Drain(c.err_fd, &c.err);
+      done.push_back(Finish(c, status));
+      if (c.out_fd >= 0) close(c.out_fd);
+      if (c.err_fd >= 0) close(c.err_fd);
+      running_.erase(running_.begin() + i);
+      continue;
+    }
+    ++i;
+  }
+  return done;
+}
+
+Outcome WorkerPool::Finish(Child& c, int status) {
+  Outcome o;
+  o.cell = c.cell;
+  o.wall_time = std::chrono::duration<double>(Clock::now() - c.start).count();
+  o.stderr_tail = Tail(c.err);
+  if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) o.signal = WTERMSIG(status);
+
+  if (c.terminated) {
+    o.result = Failure(
+        "timeout",
+        fmt::format("killed at the wall-time limit of {:g} s (SIGTERM{})",
+                    c.cell.time_limit,
+                    c.killed ? fmt::format(", then SIGKILL after {:g} s",
+                                           c.cell.grace)
+                             : ""));
+    return o;
+  }
+  if (o.exit_code == kExitOutOfMemory) {
+    o.result = Failure(
+        "out_of_memory",
+        fmt::format("allocation failed under the memory limit of {:g} MB",
+                    c.cell.memory_limit_mb));
+    return o;
+  }
+  if (o.signal != 0) {
+    o.result = Failure("crashed", fmt::format("killed by signal {} ({})",
+                                              o.signal, strsignal(o.signal)));
+    return o;
+  }
+  if (o.exit_code == 0) {
+    try {
+      o.result = nlohmann::json::parse(c.out);
+      std::string msg = o.result.value("error", "") +
+                        o.result.value("native_message", "");
+      // A plugin that caught std::bad_alloc itself and reported it.
+      if (o.result.value("status", "") == "error" &&
+          msg.find("bad_alloc") != std::string::npos) {
+        o.result["status"] = "out_of_memory";
+      }
+      return o;
+    } catch (const std::exception& e) {
+      o.result = Failure("error", std::string("unreadable worker output: ") +
+                                      e.what());
+      return o;
+    }
+  }
+  o.result = Failure(
+      "error", fmt::format("the worker exited with code {}{}", o.exit_code,
+                           o.exit_code == 127 ? " (cannot execute)" : ""));
+  return o;
+}
+
+void WorkerPool::KillAll() {
+  for (Child& c : running_) {
+    kill(-c.pid, SIGKILL);
+    int status;
+    waitpid(c.pid, &status, 0);
+    if (c.out_fd >= 0) close(c.out_fd);
+    if (c.err_fd >= 0) close(c.err_fd);
+  }
+  running_.clear();
+}
+
+}  // namespace trajbench::host

@@ -1,0 +1,96 @@
+// Isolated runs: every cell runs in its own child process, the same
+// executable in worker mode (`trajbench worker`, hidden).
+//
+// Protocol. The parent writes one JSON object to the worker's stdin:
+//   {"cell": Cell::ToJson(), "libraries": [plugin library paths],
+//    "trajectory": true}
+// The worker loads exactly those libraries, runs RunOne and writes
+// ToJson(result) (plus "trajectory": knots, states, controls) to stdout.
+// The parent enforces the wall-time limit (SIGTERM to the worker's process
+// group, then SIGKILL after the grace period); the child sets RLIMIT_AS to
+// the memory limit before exec. Whatever happens to the worker becomes a
+// result: a signal is `crashed`, the limit is `timeout`, exhausted memory is
+// `out_of_memory`, with the signal or message and the tail of its stderr.
+#ifndef TRAJBENCH_HOST_WORKER_H_
+#define TRAJBENCH_HOST_WORKER_H_
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "host/suite.h"
+
+namespace trajbench::host {
+
+// The worker's exit code when an allocation fails (its new-handler).
+inline constexpr int kExitOutOfMemory = 86;
+
+// The worker side: reads the request on stdin, writes the result on stdout.
+// Returns the process exit code (0 whenever a result was written).
+int WorkerMain();
+
+// What became of one cell.
+struct Outcome {
+  Cell cell;
+  // The worker's result JSON (host::ToJson), or one made by the parent with
+  // at least status, native_message and error when the worker gave none.
+  nlohmann::json result;
+  int exit_code = -1;  // -1 if killed by a signal.
+  int signal = 0;      // The signal that ended the worker, or 0.
+  std::string stderr_tail;  // The last kStderrTail bytes of its stderr.
+  double wall_time = 0;     // Seconds from fork to reaping.
+};
+
+inline constexpr size_t kStderrTail = 4000;
+
+// Runs cells in up to `jobs` workers at a time. Single-threaded: Wait polls
+// every worker's pipes and deadlines.
+class WorkerPool {
+ public:
+  // `executable`: the trajbench binary; `libraries`: paths by plugin name
+  // (every library a cell may need).
+  WorkerPool(std::string executable, int jobs, bool store_trajectory);
+  ~WorkerPool();  // Kills what still runs.
+
+  bool full() const { return static_cast<int>(running_.size()) >= jobs_; }
+  bool empty() const { return running_.empty(); }
+  int running() const { return static_cast<int>(running_.size()); }
+
+  // Starts a worker for `cell` with these plugin libraries.
+  void Start(const Cell& cell, const std::vector<std::string>& libraries);
+  // Waits up to `seconds` (returns early when a worker ends, or when
+  // interrupted by a signal) and returns the cells that finished.
+  std::vector<Outcome> Wait(double seconds);
+  // Kills every running worker (SIGKILL to its group) and reaps it; their
+  // results are discarded.
+  void KillAll();
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct Child {
+    Cell cell;
+    pid_t pid = -1;
+    int out_fd = -1, err_fd = -1;
+    std::string out, err;
+    Clock::time_point start, deadline, kill_at;
+    bool terminated = false;  // SIGTERM sent at the deadline.
+    bool killed = false;      // SIGKILL sent after the grace period.
+  };
+  Outcome Finish(Child& child, int wait_status);
+
+  std::string executable_;
+  int jobs_;
+  bool store_trajectory_;
+  std::vector<Child> running_;
+};
+
+// The path of the running executable (/proc/self/exe).
+std::string SelfExecutable();
+
+}  // namespace trajbench::host
+
+#endif  // TRAJBENCH_HOST_WORKER_H_

@@ -1,0 +1,147 @@
+#!/usr/bin/env bash
+# The suite runner end to end: isolation of crashing, hanging, memory-hungry
+# and NaN plugins; durability under SIGKILL and --resume; SIGINT; shards
+# merged; malformed suites; reports.
+set -uo pipefail
+bin=$1
+src=$2
+build=$(dirname "$(dirname "$bin")")
+faults=$build/tests/fault_plugins
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+ok() { echo "ok: $*"; }
+q() { sqlite3 "$1" "$2"; }
+
+# 1. Faults: four rows with the right statuses; the other runs finish.
+"$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
+  --db "$tmp/faults.db" --jobs 2 >"$tmp/faults.log" 2>&1
+rc=$?
+[ "$rc" -eq 0 ] || fail "faults suite exited $rc: $(tail -5 "$tmp/faults.log")"
+got=$(q "$tmp/faults.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
+want="double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
+[ "$got" = "$want" ] && ok "fault statuses" || fail "fault statuses: got '$got', want '$want'"
+sig=$(q "$tmp/faults.db" "SELECT signal || ' ' || native_message FROM runs WHERE solver = 'segfault-solver'")
+[[ "$sig" == "11 killed by signal 11"* ]] && ok "crash names its signal" || fail "crash message: $sig"
+msg=$(q "$tmp/faults.db" "SELECT native_message FROM runs WHERE solver = 'hang-solver'")
+[[ "$msg" == *"SIGKILL"* ]] && ok "hang escalated to SIGKILL" || fail "hang message: $msg"
+tail=$(q "$tmp/faults.db" "SELECT stderr_tail FROM runs WHERE solver = 'hog-solver'")
+[[ "$tail" == *"out of memory"* ]] && ok "stderr tail kept" || fail "stderr tail: $tail"
+state=$(q "$tmp/faults.db" "SELECT state FROM experiments")
+[ "$state" = completed ] && ok "experiment completed" || fail "experiment state $state"
+
+# 2. SIGKILL in the middle of a suite: every finished run is kept, and
+# --resume runs exactly the rest.
+total=$("$bin" run "$src/tests/suites/grid.yaml" --dry-run | head -1 | sed 's/.*: \([0-9]*\) cells.*/\1/')
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/kill.db" --jobs 1 >"$tmp/kill.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 300); do
+  n=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
+  [ "${n:-0}" -ge 3 ] && break
+  sleep 0.05
+done
+kill -KILL "$pid"
+wait "$pid" 2>/dev/null
+kept=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs")
+check=$(q "$tmp/kill.db" "PRAGMA integrity_check")
+complete=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs WHERE status = 'solved' AND objective IS NOT NULL")
+if [ "$check" = ok ] && [ "$kept" -ge 3 ] && [ "$kept" -lt "$total" ] && [ "$complete" = "$kept" ]; then
+  ok "killed runner left $kept of $total runs, database intact"
+else
+  fail "after SIGKILL: integrity '$check', $kept of $total runs kept, $complete complete"
+fi
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/kill.db" --jobs 2 --resume >"$tmp/resume.log" 2>&1 ||
+  fail "resume exited $?"
+now=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs")
+resumed=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs WHERE experiment_id = (SELECT MAX(id) FROM experiments)")
+if [ "$now" = "$total" ] && [ "$resumed" = $((total - kept)) ]; then
+  ok "--resume ran exactly the $resumed missing runs"
+else
+  fail "--resume: $now runs in all (want $total), $resumed new (want $((total - kept)))"
+fi
+
+# 3. SIGINT stops cleanly: finished runs kept, experiment interrupted.
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/int.db" --jobs 1 >"$tmp/int.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 300); do
+  n=$(q "$tmp/int.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
+  [ "${n:-0}" -ge 2 ] && break
+  sleep 0.05
+done
+kill -INT "$pid"
+wait "$pid"
+rc=$?
+state=$(q "$tmp/int.db" "SELECT state FROM experiments")
+n=$(q "$tmp/int.db" "SELECT COUNT(*) FROM runs")
+if [ "$rc" -eq 130 ] && [ "$state" = interrupted ] && [ "$n" -ge 2 ]; then
+  ok "SIGINT: exit 130, experiment interrupted, $n runs kept"
+else
+  fail "SIGINT: exit $rc, state '$state', $n runs"
+fi
+
+# 4. Three shards merged equal the unsharded run in keys and statuses.
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/all.db" --jobs 2 >/dev/null 2>&1
+for k in 1 2 3; do
+  "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/s$k.db" --shard $k/3 --jobs 2 >/dev/null 2>&1
+done
+"$bin" merge "$tmp/merged.db" "$tmp/s1.db" "$tmp/s2.db" "$tmp/s3.db" 2>/dev/null || fail "merge exited $?"
+a=$(q "$tmp/all.db" "SELECT run_key, status FROM runs ORDER BY run_key")
+b=$(q "$tmp/merged.db" "SELECT run_key, status FROM runs ORDER BY run_key")
+s1=$(q "$tmp/s1.db" "SELECT COUNT(*) FROM runs")
+if [ "$a" = "$b" ] && [ -n "$a" ] && [ "$s1" -lt "$total" ]; then
+  ok "3 shards merged = unsharded ($total runs)"
+else
+  fail "sharded runs differ from the unsharded run"
+fi
+"$bin" merge "$tmp/merged.db" "$tmp/s1.db" 2>/dev/null && ok "merging identical rows again" ||
+  fail "merging the same shard twice"
+if "$bin" merge "$tmp/merged.db" "$tmp/all.db" 2>"$tmp/merge.err"; then
+  fail "merging different results under the same keys succeeded"
+else
+  grep -q "already recorded with different results" "$tmp/merge.err" &&
+    ok "conflicting keys refused" || fail "merge conflict message: $(cat "$tmp/merge.err")"
+fi
+
+# 5. Malformed suites exit 2 naming file, line and key.
+expect_bad() {  # NAME PATTERN YAML
+  local f="$tmp/$1.yaml"
+  printf '%s\n' "$3" >"$f"
+  local out rc
+  out=$("$bin" run "$f" --db "$tmp/bad.db" 2>&1)
+  rc=$?
+  if [ "$rc" -eq 2 ] && grep -qF -- "$f:$2" <<<"$out"; then
+    ok "$1: $out"
+  else
+    fail "$1: exit $rc, output: $out (wanted '$f:$2')"
+  fi
+}
+base='problems: [double-integrator]
+transcriptions: [hermite-simpson]'
+expect_bad unknown_key "3:1: key 'solvrs': unknown key" "$base
+solvrs: [ipopt]"
+expect_bad unknown_plugin "3:11: key 'solvers': unknown solver 'snopt' (known: " "$base
+solvers: [snopt]"
+expect_bad wrong_type "4:14: key 'repetitions': expected an integer, got 'many'" "$base
+solvers: [ipopt]
+repetitions: many"
+expect_bad empty_matrix "3:10: key 'solvers': empty list (empty matrix)" "$base
+solvers: []"
+expect_bad bad_yaml "4:7: bad YAML" "$base
+solvers: [ipopt
+limits: {time: 1}"
+expect_bad bad_option "3:11: key 'solvers': solver 'ipopt': unknown Ipopt option 'tolerance'" "$base
+solvers: [{name: ipopt, options: {tolerance: 1}}]"
+[ ! -e "$tmp/bad.db" ] && ok "no database created for a malformed suite" ||
+  fail "a malformed suite created a database"
+
+# 6. Reports in every format.
+for f in md csv json latex; do
+  "$bin" report "$tmp/all.db" --format $f --out "$tmp/r.$f" || fail "report --format $f"
+done
+grep -q "Performance profile, solve time" "$tmp/r.md" && ok "markdown report" || fail "markdown report"
+python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'])==$total; assert r['profiles']['time']['rho']" "$tmp/r.json" &&
+  ok "json report" || fail "json report"
+[ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
+
+[ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

@@ -1,0 +1,80 @@
+// Solvers that fail the way real code fails, for the isolation tests: one
+// dereferences a null pointer, one never returns (and ignores SIGTERM, so
+// the runner must escalate to SIGKILL), one allocates without bound. The
+// runner must record each as a row (crashed, timeout, out_of_memory) and go
+// on with the suite.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <vector>
+
+#include "trajbench/plugin.h"
+
+namespace {
+
+template <class Self>
+trajbench::PluginMeta FaultMeta(const char* name, const char* what) {
+  trajbench::PluginMeta m;
+  m.name = name;
+  m.version = "0.0";
+  m.description = what;
+  return m;
+}
+
+class SegfaultSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<SegfaultSolver>("segfault-solver",
+                                     "dereferences a null pointer");
+  }
+  explicit SegfaultSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    volatile int* p = nullptr;
+    result->iterations = *p;  // SIGSEGV.
+  }
+};
+
+class HangSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<HangSolver>("hang-solver",
+                                 "never returns and ignores SIGTERM");
+  }
+  explicit HangSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult*) override {
+    signal(SIGTERM, SIG_IGN);
+    while (true) pause();
+  }
+};
+
+class HogSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<HogSolver>("hog-solver",
+                                "allocates and touches memory without bound");
+  }
+  explicit HogSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    std::vector<char*> blocks;
+    while (true) {
+      char* b = new char[64 << 20];
+      std::memset(b, 1, 64 << 20);  // Really use it.
+      blocks.push_back(b);
+      result->iterations = static_cast<int>(blocks.size());
+    }
+  }
+};
+
+}  // namespace
+
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver);
