@@ -26,7 +26,8 @@ add_executable(trajbench_tests
   loader_test.cpp
   options_test.cpp
   trajectory_test.cpp
-  metrics_test.cpp)
+  metrics_test.cpp
+  suite_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)

@@ -33,9 +33,11 @@ HarnessCommands::HarnessCommands(CLI::App& app,
   s_->run->add_option("--plugin-dir", plugin_dirs,
                       "Search this directory for plugins first (repeatable)");
   s_->run->add_option("suite", o.suite, "Suite file (YAML)")->required();
-  s_->run->add_option("--db", o.db, "Results database (default: SUITE-STEM.db)");
-  s_->run->add_option("--jobs,-j", o.jobs,
-                      "Parallel workers (default: the number of cores)")
+  s_->run->add_option("--db", o.db,
+                      "Results database (default: SUITE-STEM.db)");
+  s_->run
+      ->add_option("--jobs,-j", o.jobs,
+                   "Parallel workers (default: the number of cores)")
       ->check(CLI::NonNegativeNumber);
   s_->run->add_flag("--resume", o.resume,
                     "Run only the cells not yet recorded in the database");
@@ -58,7 +60,8 @@ HarnessCommands::HarnessCommands(CLI::App& app,
 
   s_->report = app.add_subcommand("report", "Tables from a results database");
   s_->report->add_option("db", s_->report_db, "Results database")->required();
-  s_->report->add_option("--format", s_->report_format, "md, csv, json or latex")
+  s_->report
+      ->add_option("--format", s_->report_format, "md, csv, json or latex")
       ->check(CLI::IsMember({"md", "csv", "json", "latex"}));
   s_->report->add_option("--out", s_->report_out, "Write to this file");
 }
@@ -87,7 +90,8 @@ std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
         std::ofstream out(s_->report_out);
         out << text;
         if (!out) {
-          std::cerr << "trajbench report: cannot write " << s_->report_out << "\n";
+          std::cerr << "trajbench report: cannot write " << s_->report_out
+                    << "\n";
           return 1;
         }
       }

@@ -72,11 +72,17 @@ std::string Latex(const Table& t) {
   std::string s = "% " + t.title + "\n\\begin{tabular}{" +
                   std::string(t.header.size(), 'l') + "}\n\\hline\n";
   for (size_t i = 0; i < t.header.size(); ++i) {
-    { if (i) s += " & "; s += LatexEscape(t.header[i]); }
+    {
+      if (i) s += " & ";
+      s += LatexEscape(t.header[i]);
+    }
   }
   s += " \\\\\n\\hline\n";
   for (const auto& r : t.rows) {
-    for (size_t i = 0; i < r.size(); ++i) { if (i) s += " & "; s += LatexEscape(r[i]); }
+    for (size_t i = 0; i < r.size(); ++i) {
+      if (i) s += " & ";
+      s += LatexEscape(r[i]);
+    }
     s += " \\\\\n";
   }
   return s + "\\hline\n\\end{tabular}\n\n";
@@ -119,8 +125,9 @@ std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
       Str(r["intervals"]),
       Str(r["method"]),
       status,
-      std::isnan(Num(r["objective"])) ? "-"
-                                      : fmt::format("{:.8g}", Num(r["objective"])),
+      std::isnan(Num(r["objective"]))
+          ? "-"
+          : fmt::format("{:.8g}", Num(r["objective"])),
       Sci(Num(r["objective_gap"])),
       Sci(Num(r["defect_max"])),
       Sci(Num(r["dense_defect_max"])),
@@ -148,7 +155,8 @@ Data Collect(const std::string& db) {
     if (seen_p.insert(Str(r["problem_label"])).second) {
       d.problems.push_back(Str(r["problem_label"]));
     }
-    if (seen_m.insert(Str(r["method"])).second) d.methods.push_back(Str(r["method"]));
+    if (seen_m.insert(Str(r["method"])).second)
+      d.methods.push_back(Str(r["method"]));
   }
   std::sort(d.methods.begin(), d.methods.end());
   std::map<std::string, std::map<std::string, double>> time, iters;
@@ -181,16 +189,16 @@ Data Collect(const std::string& db) {
       if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
     }
     double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
-    d.summary.push_back({{"method", m},
-                         {"runs", runs},
-                         {"successes", ok},
-                         {"skipped", skipped},
-                         {"success_rate", runs ? double(ok) / runs : 0.0},
-                         {"time_sgm", std::isnan(sgm) ? nlohmann::json(nullptr)
-                                                      : nlohmann::json(sgm)},
-                         {"median_abs_gap", gaps.empty()
-                                                ? nlohmann::json(nullptr)
-                                                : nlohmann::json(Median(gaps))}});
+    d.summary.push_back(
+        {{"method", m},
+         {"runs", runs},
+         {"successes", ok},
+         {"skipped", skipped},
+         {"success_rate", runs ? double(ok) / runs : 0.0},
+         {"time_sgm",
+          std::isnan(sgm) ? nlohmann::json(nullptr) : nlohmann::json(sgm)},
+         {"median_abs_gap", gaps.empty() ? nlohmann::json(nullptr)
+                                         : nlohmann::json(Median(gaps))}});
   }
   return d;
 }
@@ -204,9 +212,17 @@ std::vector<Table> Tables(const Data& d) {
   for (const std::string& p : d.problems) {
     Table t;
     t.title = p;
-    t.header = {"N", "method", "status", "objective", "gap to reference",
-                "defect_max", "dense_defect_max", "resim_error", "iterations",
-                "solve [s]", "eval share [%]"};
+    t.header = {"N",
+                "method",
+                "status",
+                "objective",
+                "gap to reference",
+                "defect_max",
+                "dense_defect_max",
+                "resim_error",
+                "iterations",
+                "solve [s]",
+                "eval share [%]"};
     if (with_seed) t.header.insert(t.header.begin() + 1, "seed/rep");
     for (const auto& r : d.runs) {
       if (Str(r["problem_label"]) == p) t.rows.push_back(CellRow(r, with_seed));
@@ -218,14 +234,17 @@ std::vector<Table> Tables(const Data& d) {
       "Summary per method (success: solved or acceptable and feasible; time: "
       "shifted geometric mean, shift {} s, failures at the time limit)",
       kTimeShift);
-  s.header = {"method", "runs", "successes", "success rate", "time sgm [s]",
-              "median |gap|", "skipped"};
+  s.header = {"method",       "runs",         "successes", "success rate",
+              "time sgm [s]", "median |gap|", "skipped"};
   for (const auto& m : d.summary) {
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
          fmt::format("{:.0f}%", 100 * m["success_rate"].get<double>()),
-         m["time_sgm"].is_null() ? "-" : fmt::format("{:.4f}", m["time_sgm"].get<double>()),
-         m["median_abs_gap"].is_null() ? "-" : Sci(m["median_abs_gap"].get<double>()),
+         m["time_sgm"].is_null()
+             ? "-"
+             : fmt::format("{:.4f}", m["time_sgm"].get<double>()),
+         m["median_abs_gap"].is_null() ? "-"
+                                       : Sci(m["median_abs_gap"].get<double>()),
          Str(m["skipped"])});
   }
   tables.push_back(std::move(s));
@@ -236,7 +255,8 @@ std::vector<Table> Tables(const Data& d) {
         "within tau times the best method",
         prof == &d.time_profile ? "solve time" : "iterations", prof->instances);
     t.header = {"method"};
-    for (double tau : prof->taus) t.header.push_back(fmt::format("tau={:g}", tau));
+    for (double tau : prof->taus)
+      t.header.push_back(fmt::format("tau={:g}", tau));
     for (size_t m = 0; m < prof->methods.size(); ++m) {
       std::vector<std::string> row = {prof->methods[m]};
       for (double v : prof->rho[m]) row.push_back(fmt::format("{:.2f}", v));
@@ -252,13 +272,14 @@ std::string Preamble(const Data& d, const std::string& comment) {
   bool concurrent = false;
   for (const auto& r : d.runs) concurrent |= Num(r["concurrent"]) == 1;
   for (const auto& e : d.experiments) {
-    s += fmt::format("{}experiment {}: suite {} ({}), {}, {} on {}, git {}, "
-                     "{} jobs{}, {}\n",
-                     comment, Str(e["id"]), Str(e["suite_name"]),
-                     Str(e["suite_hash"]), Str(e["state"]), Str(e["started"]),
-                     Str(e["host"]), Str(e["git_revision"]), Str(e["jobs"]),
-                     Str(e["shard"]).empty() ? "" : ", shard " + Str(e["shard"]),
-                     Str(e["cpu"]));
+    s += fmt::format(
+        "{}experiment {}: suite {} ({}), {}, {} on {}, git {}, "
+        "{} jobs{}, {}\n",
+        comment, Str(e["id"]), Str(e["suite_name"]), Str(e["suite_hash"]),
+        Str(e["state"]), Str(e["started"]), Str(e["host"]),
+        Str(e["git_revision"]), Str(e["jobs"]),
+        Str(e["shard"]).empty() ? "" : ", shard " + Str(e["shard"]),
+        Str(e["cpu"]));
   }
   if (concurrent) {
     s += comment +
@@ -320,7 +341,8 @@ std::string Report(const std::string& db, const std::string& format) {
   if (format == "json") {
     auto profile = [](const Profile& p) {
       nlohmann::json j = {{"taus", p.taus}, {"instances", p.instances}};
-      for (size_t i = 0; i < p.methods.size(); ++i) j["rho"][p.methods[i]] = p.rho[i];
+      for (size_t i = 0; i < p.methods.size(); ++i)
+        j["rho"][p.methods[i]] = p.rho[i];
       return j;
     };
     nlohmann::json j = {{"experiments", d.experiments},
@@ -332,15 +354,36 @@ std::string Report(const std::string& db, const std::string& format) {
     return j.dump(2) + "\n";
   }
   if (format == "csv") {
-    std::vector<std::string> cols = {
-        "run_key",       "problem_label",   "problem_params", "intervals",
-        "method",        "transcription",   "solver",         "initializer",
-        "seed",          "repetition",      "status",         "native_message",
-        "objective",     "objective_true",  "objective_gap",  "defect_max",
-        "dense_defect_max", "collocation_error", "resim_error",
-        "bound_violation", "path_violation", "boundary_violation", "feasible",
-        "iterations",    "setup_time",      "solve_time",     "callback_time",
-        "solver_time",   "wall_time",       "concurrent"};
+    std::vector<std::string> cols = {"run_key",
+                                     "problem_label",
+                                     "problem_params",
+                                     "intervals",
+                                     "method",
+                                     "transcription",
+                                     "solver",
+                                     "initializer",
+                                     "seed",
+                                     "repetition",
+                                     "status",
+                                     "native_message",
+                                     "objective",
+                                     "objective_true",
+                                     "objective_gap",
+                                     "defect_max",
+                                     "dense_defect_max",
+                                     "collocation_error",
+                                     "resim_error",
+                                     "bound_violation",
+                                     "path_violation",
+                                     "boundary_violation",
+                                     "feasible",
+                                     "iterations",
+                                     "setup_time",
+                                     "solve_time",
+                                     "callback_time",
+                                     "solver_time",
+                                     "wall_time",
+                                     "concurrent"};
     std::string s;
     for (size_t i = 0; i < cols.size(); ++i) {
       if (i) s += ",";

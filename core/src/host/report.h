@@ -12,8 +12,8 @@
 #ifndef TRAJBENCH_HOST_REPORT_H_
 #define TRAJBENCH_HOST_REPORT_H_
 
-#include <nlohmann/json.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 

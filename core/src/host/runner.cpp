@@ -23,7 +23,8 @@ void OnSignal(int) { g_stop = 1; }
 
 std::string Clock(double seconds) {
   long s = static_cast<long>(seconds + 0.5);
-  if (s >= 3600) return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
+  if (s >= 3600)
+    return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
   return fmt::format("{}:{:02}", s / 60, s % 60);
 }
 
@@ -67,10 +68,11 @@ int RunSuite(const RunOptions& opt) {
   int skipped = 0;
   for (const Cell& c : cells) skipped += c.skip_reason.empty() ? 0 : 1;
   if (opt.dry_run) {
-    fmt::print("suite {} ({}): {} cells, {} to run, {} skipped by capability, "
-               "{} excluded\n",
-               suite.name, suite.path, cells.size(), cells.size() - skipped,
-               skipped, suite.excluded);
+    fmt::print(
+        "suite {} ({}): {} cells, {} to run, {} skipped by capability, "
+        "{} excluded\n",
+        suite.name, suite.path, cells.size(), cells.size() - skipped, skipped,
+        suite.excluded);
     for (const Cell& c : cells) {
       if (c.skip_reason.empty()) fmt::print("  {}\n", CellLine(c));
     }
@@ -85,11 +87,12 @@ int RunSuite(const RunOptions& opt) {
     return 0;
   }
 
-  std::string db = opt.db.empty()
-                       ? std::filesystem::path(opt.suite).stem().string() + ".db"
-                       : opt.db;
-  int jobs = opt.jobs > 0 ? opt.jobs
-                          : std::max(1, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
+  std::string db =
+      opt.db.empty() ? std::filesystem::path(opt.suite).stem().string() + ".db"
+                     : opt.db;
+  int jobs = opt.jobs > 0
+                 ? opt.jobs
+                 : std::max(1, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
   try {
     Store store(db);
     std::set<std::string> recorded;
@@ -120,7 +123,8 @@ int RunSuite(const RunOptions& opt) {
     sa.sa_handler = OnSignal;
     sigemptyset(&sa.sa_mask);
     sa.sa_flags = 0;  // No SA_RESTART: poll returns at once.
-    struct sigaction old_int {}, old_term {};
+    struct sigaction old_int {
+    }, old_term{};
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
     g_stop = 0;
@@ -143,8 +147,8 @@ int RunSuite(const RunOptions& opt) {
                             ? Clock(t / done * (total - done))
                             : std::string("-");
       std::string line =
-          fmt::format("[{}/{}] {} failed, {} running, elapsed {}, ETA {}",
-                      done, total, failures, pool.running(), Clock(t), eta);
+          fmt::format("[{}/{}] {} failed, {} running, elapsed {}, ETA {}", done,
+                      total, failures, pool.running(), Clock(t), eta);
       if (live) {
         std::cerr << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
       } else if (final || t - last_line >= opt.progress_interval) {
@@ -227,7 +231,8 @@ int MergeDatabases(const std::string& out, const std::vector<std::string>& in) {
     Store store(out);
     for (const std::string& path : in) {
       store.Merge(path);
-      std::cerr << "trajbench merge: " << path << " merged into " << out << "\n";
+      std::cerr << "trajbench merge: " << path << " merged into " << out
+                << "\n";
     }
     return 0;
   } catch (const StoreError& e) {

@@ -9,11 +9,11 @@ namespace trajbench::host {
 
 struct RunOptions {
   std::string suite;
-  std::string db;      // Default: <suite stem>.db in the working directory.
-  int jobs = 0;        // 0: the number of cores.
+  std::string db;       // Default: <suite stem>.db in the working directory.
+  int jobs = 0;         // 0: the number of cores.
   bool resume = false;  // Run only keys not yet in the database.
-  std::string shard;   // "K/N", 1 <= K <= N, or empty.
-  std::string filter;  // CellFilter expression, or empty.
+  std::string shard;    // "K/N", 1 <= K <= N, or empty.
+  std::string filter;   // CellFilter expression, or empty.
   bool dry_run = false;
   bool trajectories = true;  // Store each run's trajectory.
   // Progress: -1 auto (a live line on a terminal), 0 plain lines, 1 live.

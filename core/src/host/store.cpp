@@ -136,29 +136,34 @@ const std::vector<ColumnDef>& ColumnDefs() {
     std::vector<ColumnDef> d;
     auto cell = [&](const char* name, const char* type,
                     std::function<nlohmann::json(const Cell&)> f) {
-      d.push_back({{name, type}, [f](const Outcome& o, int) { return f(o.cell); }});
+      d.push_back(
+          {{name, type}, [f](const Outcome& o, int) { return f(o.cell); }});
     };
     auto fig = [&](const char* name, const char* type) {
-      d.push_back({{name, type},
-                   [name](const Outcome& o, int) { return Figure(o.result, name); }});
+      d.push_back({{name, type}, [name](const Outcome& o, int) {
+                     return Figure(o.result, name);
+                   }});
     };
     auto text = [&](const char* name) {
-      d.push_back({{name, "TEXT"}, [name](const Outcome& o, int) -> nlohmann::json {
-                     auto it = o.result.find(name);
-                     if (it == o.result.end() || !it->is_string()) return "";
-                     return *it;
-                   }});
+      d.push_back(
+          {{name, "TEXT"}, [name](const Outcome& o, int) -> nlohmann::json {
+             auto it = o.result.find(name);
+             if (it == o.result.end() || !it->is_string()) return "";
+             return *it;
+           }});
     };
     d.push_back({{"run_key", "TEXT PRIMARY KEY"},
                  [](const Outcome& o, int) { return o.cell.key; }});
     d.push_back({{"experiment_id", "INTEGER"},
                  [](const Outcome&, int) { return nullptr; }});  // Bound apart.
     cell("problem", "TEXT", [](const Cell& c) { return c.problem.name; });
-    cell("problem_label", "TEXT", [](const Cell& c) { return c.problem.label; });
+    cell("problem_label", "TEXT",
+         [](const Cell& c) { return c.problem.label; });
     cell("problem_set", "TEXT", [](const Cell& c) { return c.problem_set; });
     cell("problem_params", "TEXT",
          [](const Cell& c) { return OptionsJson(c.problem.options); });
-    cell("transcription", "TEXT", [](const Cell& c) { return c.transcription.name; });
+    cell("transcription", "TEXT",
+         [](const Cell& c) { return c.transcription.name; });
     cell("transcription_label", "TEXT",
          [](const Cell& c) { return c.transcription.label; });
     cell("transcription_options", "TEXT",
@@ -167,7 +172,8 @@ const std::vector<ColumnDef>& ColumnDefs() {
     cell("solver_label", "TEXT", [](const Cell& c) { return c.solver.label; });
     cell("solver_options", "TEXT",
          [](const Cell& c) { return OptionsJson(c.solver.options); });
-    cell("initializer", "TEXT", [](const Cell& c) { return c.initializer.name; });
+    cell("initializer", "TEXT",
+         [](const Cell& c) { return c.initializer.name; });
     cell("initializer_label", "TEXT",
          [](const Cell& c) { return c.initializer.label; });
     cell("initializer_options", "TEXT",
@@ -187,7 +193,8 @@ const std::vector<ColumnDef>& ColumnDefs() {
     cell("metric_feasibility_tolerance", "REAL",
          [](const Cell& c) { return c.metric_feasibility_tolerance; });
     cell("time_limit", "REAL", [](const Cell& c) { return c.time_limit; });
-    cell("memory_limit_mb", "REAL", [](const Cell& c) { return c.memory_limit_mb; });
+    cell("memory_limit_mb", "REAL",
+         [](const Cell& c) { return c.memory_limit_mb; });
     cell("objective_tolerance", "REAL",
          [](const Cell& c) { return c.objective_tolerance; });
     text("status");
@@ -229,32 +236,38 @@ const std::vector<ColumnDef>& ColumnDefs() {
                    }});
     }
     for (const char* j : {"options", "solver_settings", "plugins"}) {
-      d.push_back({{j == std::string("options") ? "resolved_options" : j, "TEXT"},
-                   [j](const Outcome& o, int) -> nlohmann::json {
-                     auto it = o.result.find(j);
-                     if (it == o.result.end()) return nullptr;
-                     return it->dump();
-                   }});
+      d.push_back(
+          {{j == std::string("options") ? "resolved_options" : j, "TEXT"},
+           [j](const Outcome& o, int) -> nlohmann::json {
+             auto it = o.result.find(j);
+             if (it == o.result.end()) return nullptr;
+             return it->dump();
+           }});
     }
     d.push_back({{"wall_time", "REAL"},
                  [](const Outcome& o, int) { return o.wall_time; }});
-    d.push_back({{"exit_code", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
-                   if (o.exit_code < 0) return nullptr;
-                   return o.exit_code;
-                 }});
-    d.push_back({{"signal", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
-                   if (o.signal == 0) return nullptr;
-                   return o.signal;
-                 }});
+    d.push_back(
+        {{"exit_code", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
+           if (o.exit_code < 0) return nullptr;
+           return o.exit_code;
+         }});
+    d.push_back(
+        {{"signal", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
+           if (o.signal == 0) return nullptr;
+           return o.signal;
+         }});
     d.push_back({{"stderr_tail", "TEXT"},
                  [](const Outcome& o, int) { return o.stderr_tail; }});
-    d.push_back({{"jobs", "INTEGER"}, [](const Outcome&, int jobs) { return jobs; }});
+    d.push_back(
+        {{"jobs", "INTEGER"}, [](const Outcome&, int jobs) { return jobs; }});
     // Timings taken while other workers ran on the same machine.
     d.push_back({{"concurrent", "INTEGER"},
                  [](const Outcome&, int jobs) { return jobs > 1 ? 1 : 0; }});
-    d.push_back({{"host", "TEXT"},
-                 [](const Outcome&, int) { return Provenance().value("host", ""); }});
-    d.push_back({{"finished", "TEXT"}, [](const Outcome&, int) { return Now(); }});
+    d.push_back({{"host", "TEXT"}, [](const Outcome&, int) {
+                   return Provenance().value("host", "");
+                 }});
+    d.push_back(
+        {{"finished", "TEXT"}, [](const Outcome&, int) { return Now(); }});
     return d;
   }();
   return defs;
@@ -290,14 +303,15 @@ Store::Store(const std::string& path) : path_(path) {
       cols += fmt::format("{}{} {}", cols.empty() ? "" : ", ", c.name, c.type);
     }
     Exec("CREATE TABLE IF NOT EXISTS runs (" + cols + ")");
-    auto v = Query(*this, "SELECT value FROM meta WHERE key = 'schema_version'");
+    auto v =
+        Query(*this, "SELECT value FROM meta WHERE key = 'schema_version'");
     if (v.empty()) {
-      Exec(fmt::format(
-          "INSERT INTO meta VALUES ('schema_version', '{}')", kSchemaVersion));
+      Exec(fmt::format("INSERT INTO meta VALUES ('schema_version', '{}')",
+                       kSchemaVersion));
     } else if (v[0]["value"] != std::to_string(kSchemaVersion)) {
       throw StoreError(fmt::format(
-          "database '{}' has schema version {}, this trajbench writes {}",
-          path, v[0]["value"].dump(), kSchemaVersion));
+          "database '{}' has schema version {}, this trajbench writes {}", path,
+          v[0]["value"].dump(), kSchemaVersion));
     }
   } catch (...) {
     sqlite3_close(db_);
@@ -334,30 +348,40 @@ std::vector<nlohmann::json> Query(Store& store, const std::string& sql) {
 }
 
 std::vector<nlohmann::json> ReadRuns(Store& store, const std::string& where) {
-  return Query(store, "SELECT * FROM runs" +
-                          (where.empty() ? "" : " WHERE " + where) +
-                          " ORDER BY problem, problem_label, intervals, method, "
-                          "seed, repetition, run_key");
+  return Query(store,
+               "SELECT * FROM runs" + (where.empty() ? "" : " WHERE " + where) +
+                   " ORDER BY problem, problem_label, intervals, method, "
+                   "seed, repetition, run_key");
 }
 
 int64_t Store::BeginExperiment(const ExperimentInfo& info) {
   const nlohmann::json& p = Provenance();
-  Statement s(db_,
-              "INSERT INTO experiments (suite_name, suite_path, suite_hash, "
-              "suite_text, host, cpu, cores, compiler, build_tag, git_revision, "
-              "trajbench_version, plugins, jobs, shard, filter, resume, "
-              "command, cells, started, state) VALUES (?, ?, ?, ?, ?, ?, ?, ?, "
-              "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running')");
+  Statement s(
+      db_,
+      "INSERT INTO experiments (suite_name, suite_path, suite_hash, "
+      "suite_text, host, cpu, cores, compiler, build_tag, git_revision, "
+      "trajbench_version, plugins, jobs, shard, filter, resume, "
+      "command, cells, started, state) VALUES (?, ?, ?, ?, ?, ?, ?, ?, "
+      "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running')");
   std::vector<nlohmann::json> v = {
-      info.suite->name,       info.suite->path,
-      info.suite->hash,       info.suite->text,
-      p.value("host", ""),    p.value("cpu", ""),
-      p.value("cores", 0),    p.value("compiler", ""),
-      p.value("build_tag", ""), p.value("git_revision", ""),
-      p.value("trajbench_version", ""), info.plugins.dump(),
-      info.jobs,              info.shard,
-      info.filter,            info.resume ? 1 : 0,
-      info.command,           static_cast<int64_t>(info.suite->cells.size()),
+      info.suite->name,
+      info.suite->path,
+      info.suite->hash,
+      info.suite->text,
+      p.value("host", ""),
+      p.value("cpu", ""),
+      p.value("cores", 0),
+      p.value("compiler", ""),
+      p.value("build_tag", ""),
+      p.value("git_revision", ""),
+      p.value("trajbench_version", ""),
+      info.plugins.dump(),
+      info.jobs,
+      info.shard,
+      info.filter,
+      info.resume ? 1 : 0,
+      info.command,
+      static_cast<int64_t>(info.suite->cells.size()),
       Now()};
   for (size_t i = 0; i < v.size(); ++i) s.Bind(static_cast<int>(i + 1), v[i]);
   s.Step(db_);
@@ -385,7 +409,7 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
   std::string names, marks;
   for (const auto& d : defs) {
     names += names.empty() ? "" : ", ";
- names += std::string(d.column.name);
+    names += std::string(d.column.name);
     marks += marks.empty() ? "?" : ", ?";
   }
   Exec("BEGIN IMMEDIATE");
@@ -411,7 +435,8 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
     }
     auto h = o.result.find("history");
     if (h != o.result.end() && h->is_array()) {
-      Statement s(db_, "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+      Statement s(db_,
+                  "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
       for (const auto& rec : *h) {
         sqlite3_reset(s.get());
         s.Bind(1, o.cell.key);
@@ -455,12 +480,14 @@ void Store::Merge(const std::string& other) {
     std::string same;
     for (const RunColumn& c : RunColumns()) {
       if (std::string(c.name) == "experiment_id") continue;
-      same += fmt::format("{}o.{} IS i.{}", same.empty() ? "" : " AND ",
-                          c.name, c.name);
+      same += fmt::format("{}o.{} IS i.{}", same.empty() ? "" : " AND ", c.name,
+                          c.name);
     }
-    auto conflicts = Query(
-        *this, "SELECT i.run_key AS run_key FROM src.runs i JOIN main.runs o "
-               "ON o.run_key = i.run_key WHERE NOT (" + same + ") LIMIT 10");
+    auto conflicts =
+        Query(*this,
+              "SELECT i.run_key AS run_key FROM src.runs i JOIN main.runs o "
+              "ON o.run_key = i.run_key WHERE NOT (" +
+                  same + ") LIMIT 10");
     if (!conflicts.empty()) {
       std::string keys;
       for (const auto& c : conflicts) {
@@ -469,39 +496,47 @@ void Store::Merge(const std::string& other) {
       }
       throw StoreError(fmt::format(
           "'{}' has runs whose key is already recorded with different "
-          "results:{}", other, keys));
+          "results:{}",
+          other, keys));
     }
     Exec("BEGIN IMMEDIATE");
     try {
       int64_t offset = 0;
-      for (const auto& r : Query(*this, "SELECT COALESCE(MAX(id), 0) AS m FROM main.experiments")) {
+      for (const auto& r :
+           Query(*this,
+                 "SELECT COALESCE(MAX(id), 0) AS m FROM main.experiments")) {
         offset = r["m"].get<int64_t>();
       }
       std::string ecols =
           "suite_name, suite_path, suite_hash, suite_text, host, cpu, cores, "
-          "compiler, build_tag, git_revision, trajbench_version, plugins, jobs, "
+          "compiler, build_tag, git_revision, trajbench_version, plugins, "
+          "jobs, "
           "shard, filter, resume, command, cells, started, ended, state";
-      Exec(fmt::format("INSERT INTO main.experiments (id, {0}) SELECT id + {1}, "
-                       "{0} FROM src.experiments",
-                       ecols, offset));
+      Exec(
+          fmt::format("INSERT INTO main.experiments (id, {0}) SELECT id + {1}, "
+                      "{0} FROM src.experiments",
+                      ecols, offset));
       std::string rcols;
       for (const RunColumn& c : RunColumns()) {
         rcols += rcols.empty() ? "" : ", ";
- rcols += std::string(c.name);
+        rcols += std::string(c.name);
       }
       std::string sel;
       for (const RunColumn& c : RunColumns()) {
         sel += sel.empty() ? "" : ", ";
- sel += (std::string(c.name) == "experiment_id"
+        sel += (std::string(c.name) == "experiment_id"
                     ? fmt::format("experiment_id + {}", offset)
                     : std::string(c.name));
       }
-      Exec(fmt::format("INSERT OR IGNORE INTO main.runs ({}) SELECT {} FROM "
-                       "src.runs",
-                       rcols, sel));
-      Exec("INSERT OR IGNORE INTO main.iterations SELECT * FROM src.iterations");
-      Exec("INSERT OR IGNORE INTO main.trajectories SELECT * FROM "
-           "src.trajectories");
+      Exec(
+          fmt::format("INSERT OR IGNORE INTO main.runs ({}) SELECT {} FROM "
+                      "src.runs",
+                      rcols, sel));
+      Exec(
+          "INSERT OR IGNORE INTO main.iterations SELECT * FROM src.iterations");
+      Exec(
+          "INSERT OR IGNORE INTO main.trajectories SELECT * FROM "
+          "src.trajectories");
       Exec("COMMIT");
     } catch (...) {
       Exec("ROLLBACK");

@@ -29,7 +29,7 @@ struct ExperimentInfo {
   std::string shard;   // "K/N" or empty.
   std::string filter;  // The --filter expression, or empty.
   bool resume = false;
-  std::string command;  // The command line.
+  std::string command;     // The command line.
   nlohmann::json plugins;  // [{kind, name, version, backend_version, path}].
 };
 

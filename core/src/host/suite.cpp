@@ -29,10 +29,9 @@ class Reader {
     if (!mark.is_null()) {
       where += fmt::format(":{}:{}", mark.line + 1, mark.column + 1);
     }
-    throw SuiteError(
-        fmt::format("{}: {}{}", where,
-                    key.empty() ? "" : fmt::format("key '{}': ", key),
-                    message));
+    throw SuiteError(fmt::format(
+        "{}: {}{}", where, key.empty() ? "" : fmt::format("key '{}': ", key),
+        message));
   }
 
   YAML::Node Load() const {
@@ -133,7 +132,10 @@ std::string DefaultLabel(const std::string& name, const OptionList& options) {
   if (options.empty()) return name;
   std::string s = name + "[";
   for (size_t i = 0; i < options.size(); ++i) {
-    { if (i) s += ","; s += options[i].first + "=" + options[i].second; }
+    {
+      if (i) s += ",";
+      s += options[i].first + "=" + options[i].second;
+    }
   }
   return s + "]";
 }
@@ -153,7 +155,9 @@ OptionList OptionsFromJson(const nlohmann::json& j) {
 }
 
 nlohmann::json ChoiceJson(const PluginChoice& c) {
-  return {{"name", c.name}, {"label", c.label}, {"options", OptionsJson(c.options)}};
+  return {{"name", c.name},
+          {"label", c.label},
+          {"options", OptionsJson(c.options)}};
 }
 
 PluginChoice ChoiceFromJson(const nlohmann::json& j) {
@@ -329,8 +333,7 @@ std::vector<ProblemEntry> ReadSet(const std::string& file,
 
 std::vector<PluginChoice> ReadChoices(const Reader& r, const YAML::Node& root,
                                       const char* key, PluginKind kind,
-                                      const Registry& registry,
-                                      bool required,
+                                      const Registry& registry, bool required,
                                       std::vector<YAML::Mark>* marks) {
   std::vector<PluginChoice> out;
   YAML::Node n = root[key];
@@ -420,7 +423,8 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
       problem_marks.push_back(e.Mark());
       continue;
     }
-    r.CheckKeys(e, "problems", {"set", "problem", "label", "params", "intervals"});
+    r.CheckKeys(e, "problems",
+                {"set", "problem", "label", "params", "intervals"});
     if (e["set"]) {
       if (e["problem"] || e["params"] || e["label"]) {
         r.Fail(e.Mark(), "set", "an entry is a set or a problem, not both");
@@ -474,14 +478,14 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   }
 
   std::vector<YAML::Mark> marks;
-  auto transcriptions = ReadChoices(r, root, "transcriptions",
-                                    PluginKind::kTranscription, registry, true,
-                                    &marks);
+  auto transcriptions =
+      ReadChoices(r, root, "transcriptions", PluginKind::kTranscription,
+                  registry, true, &marks);
   auto solvers = ReadChoices(r, root, "solvers", PluginKind::kSolver, registry,
                              true, &marks);
-  auto initializers = ReadChoices(r, root, "initializers",
-                                  PluginKind::kInitializer, registry, false,
-                                  &marks);
+  auto initializers =
+      ReadChoices(r, root, "initializers", PluginKind::kInitializer, registry,
+                  false, &marks);
   if (initializers.empty()) {
     const PluginRecord* lin = registry.Find(PluginKind::kInitializer, "linear");
     if (lin == nullptr) {
@@ -504,7 +508,8 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   if (YAML::Node l = root["limits"]) {
     r.CheckKeys(l, "limits", {"time", "memory_mb", "grace"});
     if (l["time"]) proto.time_limit = r.Double(l["time"], "time");
-    if (l["memory_mb"]) proto.memory_limit_mb = r.Double(l["memory_mb"], "memory_mb");
+    if (l["memory_mb"])
+      proto.memory_limit_mb = r.Double(l["memory_mb"], "memory_mb");
     if (l["grace"]) proto.grace = r.Double(l["grace"], "grace");
     if (!(proto.time_limit > 0)) r.Fail(l.Mark(), "time", "must be positive");
   }
@@ -513,7 +518,8 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                 {"optimality", "feasibility", "max_iterations",
                  "metric_feasibility", "objective", "solver_time"});
     if (t["optimality"]) {
-      proto.settings.optimality_tolerance = r.Double(t["optimality"], "optimality");
+      proto.settings.optimality_tolerance =
+          r.Double(t["optimality"], "optimality");
     }
     if (t["feasibility"]) {
       proto.settings.feasibility_tolerance =
@@ -538,11 +544,13 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   // Exclusions: every field of an entry must match (globs).
   std::vector<std::vector<std::pair<std::string, std::string>>> excludes;
   if (YAML::Node ex = root["exclude"]) {
-    if (!ex.IsSequence()) r.Fail(ex.Mark(), "exclude", "expected a list of maps");
+    if (!ex.IsSequence())
+      r.Fail(ex.Mark(), "exclude", "expected a list of maps");
     Cell probe;
     for (const auto& e : ex) {
       if (!e.IsMap() || e.size() == 0) {
-        r.Fail(e.Mark(), "exclude", "expected a non-empty map of field: pattern");
+        r.Fail(e.Mark(), "exclude",
+               "expected a non-empty map of field: pattern");
       }
       std::vector<std::pair<std::string, std::string>> terms;
       for (const auto& kv : e) {
@@ -567,7 +575,8 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
     const ProblemEntry& p = problems[i];
     std::string id = p.choice.name + "|" + Canonical(p.choice.options);
     if (facts.count(id)) continue;
-    const PluginRecord* rec = registry.Find(PluginKind::kProblem, p.choice.name);
+    const PluginRecord* rec =
+        registry.Find(PluginKind::kProblem, p.choice.name);
     if (rec == nullptr) {
       std::string known;
       for (const auto& q : registry.plugins()) {
@@ -576,9 +585,10 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
           known += q.name;
         }
       }
-      r.Fail(problem_marks[i], "problem",
-             fmt::format("unknown problem '{}'{} (known: {})", p.choice.name,
-                         p.set.empty() ? "" : " in set '" + p.set + "'", known));
+      r.Fail(
+          problem_marks[i], "problem",
+          fmt::format("unknown problem '{}'{} (known: {})", p.choice.name,
+                      p.set.empty() ? "" : " in set '" + p.set + "'", known));
     }
     try {
       auto problem = Registry::Create<Problem>(*rec, p.choice.options);
@@ -617,16 +627,17 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                 c.skip_reason = gap;
                 // A plugin that declares a `seed` option gets the cell's seed
                 // unless the suite sets it.
-                for (PluginChoice* pc :
-                     {&c.problem, &c.transcription, &c.solver, &c.initializer}) {
-                  PluginKind kind = pc == &c.problem ? PluginKind::kProblem
-                                    : pc == &c.transcription
-                                        ? PluginKind::kTranscription
-                                    : pc == &c.solver ? PluginKind::kSolver
-                                                      : PluginKind::kInitializer;
+                for (PluginChoice* pc : {&c.problem, &c.transcription,
+                                         &c.solver, &c.initializer}) {
+                  PluginKind kind =
+                      pc == &c.problem         ? PluginKind::kProblem
+                      : pc == &c.transcription ? PluginKind::kTranscription
+                      : pc == &c.solver        ? PluginKind::kSolver
+                                               : PluginKind::kInitializer;
                   const PluginRecord* rec = registry.Find(kind, pc->name);
                   bool declares = false, given = false;
-                  for (const auto& o : rec->options) declares |= o.name == "seed";
+                  for (const auto& o : rec->options)
+                    declares |= o.name == "seed";
                   for (const auto& o : pc->options) given |= o.first == "seed";
                   if (declares && !given) {
                     pc->options.emplace_back("seed", std::to_string(seed));

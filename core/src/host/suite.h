@@ -66,8 +66,8 @@ struct Cell {
   int repetition = 0;  // 0-based.
   SolveSettings settings;
   double metric_feasibility_tolerance = 1e-6;
-  double time_limit = 60;  // Wall seconds, enforced by the parent.
-  double grace = 2;        // Seconds between SIGTERM and SIGKILL.
+  double time_limit = 60;      // Wall seconds, enforced by the parent.
+  double grace = 2;            // Seconds between SIGTERM and SIGKILL.
   double memory_limit_mb = 0;  // RLIMIT_AS of the worker; 0 = none.
   // Relative objective tolerance for the CI baseline (not part of the key).
   double objective_tolerance = 1e-6;
@@ -92,8 +92,8 @@ struct Suite {
   std::string path;
   std::string name;
   std::string description;
-  std::string text;  // The file as read.
-  std::string hash;  // FNV-1a of the text, 16 hex digits.
+  std::string text;         // The file as read.
+  std::string hash;         // FNV-1a of the text, 16 hex digits.
   std::vector<Cell> cells;  // In matrix order; skipped cells included.
   int excluded = 0;         // Cells left out by `exclude`.
 };

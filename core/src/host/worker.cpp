@@ -94,7 +94,8 @@ void WorkerPool::Start(const Cell& cell,
   }
   std::string exe = executable_;
   pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid < 0)
+    throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     // Child: its own process group, so that a terminal's Ctrl-C reaches only
     // the parent (which then stops the workers) and a kill reaches every
@@ -181,7 +182,8 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
     auto next = c.terminated ? c.kill_at : c.deadline;
     wait = std::min(wait, std::chrono::duration<double>(next - now).count());
   }
-  int ms = static_cast<int>(std::ceil(std::max(0.0, std::min(wait, 0.25)) * 1000));
+  int ms =
+      static_cast<int>(std::ceil(std::max(0.0, std::min(wait, 0.25)) * 1000));
   if (!fds.empty()) {
     poll(fds.data(), fds.size(), ms);  // EINTR: the caller checks its flag.
   } else if (ms > 0) {
@@ -243,11 +245,11 @@ Outcome WorkerPool::Finish(Child& c, int status) {
   if (c.terminated) {
     o.result = Failure(
         "timeout",
-        fmt::format("killed at the wall-time limit of {:g} s (SIGTERM{})",
-                    c.cell.time_limit,
-                    c.killed ? fmt::format(", then SIGKILL after {:g} s",
-                                           c.cell.grace)
-                             : ""));
+        fmt::format(
+            "killed at the wall-time limit of {:g} s (SIGTERM{})",
+            c.cell.time_limit,
+            c.killed ? fmt::format(", then SIGKILL after {:g} s", c.cell.grace)
+                     : ""));
     return o;
   }
   if (o.exit_code == kExitOutOfMemory) {
@@ -265,8 +267,8 @@ Outcome WorkerPool::Finish(Child& c, int status) {
   if (o.exit_code == 0) {
     try {
       o.result = nlohmann::json::parse(c.out);
-      std::string msg = o.result.value("error", "") +
-                        o.result.value("native_message", "");
+      std::string msg =
+          o.result.value("error", "") + o.result.value("native_message", "");
       // A plugin that caught std::bad_alloc itself and reported it.
       if (o.result.value("status", "") == "error" &&
           msg.find("bad_alloc") != std::string::npos) {
@@ -274,8 +276,8 @@ Outcome WorkerPool::Finish(Child& c, int status) {
       }
       return o;
     } catch (const std::exception& e) {
-      o.result = Failure("error", std::string("unreadable worker output: ") +
-                                      e.what());
+      o.result = Failure("error",
+                         std::string("unreadable worker output: ") + e.what());
       return o;
     }
   }

@@ -39,8 +39,8 @@ struct Outcome {
   // The worker's result JSON (host::ToJson), or one made by the parent with
   // at least status, native_message and error when the worker gave none.
   nlohmann::json result;
-  int exit_code = -1;  // -1 if killed by a signal.
-  int signal = 0;      // The signal that ended the worker, or 0.
+  int exit_code = -1;       // -1 if killed by a signal.
+  int signal = 0;           // The signal that ended the worker, or 0.
   std::string stderr_tail;  // The last kStderrTail bytes of its stderr.
   double wall_time = 0;     // Seconds from fork to reaping.
 };

@@ -1,0 +1,167 @@
+// Suites: expansion, run keys, filters, shards; performance profiles.
+#include "host/suite.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <set>
+
+#include "host/report.h"
+#include "test_util.h"
+
+namespace trajbench::host {
+namespace {
+
+std::string WriteTemp(const std::string& text) {
+  char name[] = "/tmp/trajbench_suite_XXXXXX.yaml";
+  int fd = mkstemps(name, 5);
+  EXPECT_GE(fd, 0);
+  close(fd);
+  std::ofstream(name) << text;
+  return name;
+}
+
+Suite Load(const std::string& text) {
+  std::string path = WriteTemp(text);
+  Suite s = LoadSuite(path, testing::BuildRegistry(), {});
+  unlink(path.c_str());
+  return s;
+}
+
+const char* kSuite = R"(
+problems:
+  - problem: double-integrator
+  - problem: double-integrator
+    label: far
+    params: {distance: 2}
+    intervals: [7]
+transcriptions: [hermite-simpson]
+solvers:
+  - ipopt
+  - {name: ipopt, label: adaptive, options: {mu_strategy: adaptive}}
+grids: [10, 20]
+seeds: [0, 1]
+repetitions: 2
+exclude:
+  - {solver_label: adaptive, seed: "1"}
+)";
+
+TEST(SuiteTest, ExpandsTheMatrixWithGridsSeedsRepetitionsAndExclusions) {
+  Suite s = Load(kSuite);
+  // Problem 1: 2 grids, problem 2: its own N; 2 solver variants, 2 seeds,
+  // 2 repetitions; the adaptive variant's seed-1 cells excluded.
+  const int all = (2 + 1) * 2 * 2 * 2;
+  const int excluded = (2 + 1) * 1 * 1 * 2;
+  EXPECT_EQ(s.excluded, excluded);
+  EXPECT_EQ(static_cast<int>(s.cells.size()), all - excluded);
+  std::set<std::string> keys;
+  for (const Cell& c : s.cells) {
+    keys.insert(c.key);
+    if (c.problem.label == "far") {
+      EXPECT_EQ(c.intervals, 7);
+    }
+    if (c.solver.label == "adaptive") {
+      EXPECT_EQ(c.seed, 0);
+    }
+  }
+  EXPECT_EQ(keys.size(), s.cells.size()) << "run keys are unique";
+}
+
+TEST(SuiteTest, RunKeysAreStableAndDependOnParametersNotLabels) {
+  Suite a = Load(kSuite), b = Load(kSuite);
+  ASSERT_EQ(a.cells.size(), b.cells.size());
+  for (size_t i = 0; i < a.cells.size(); ++i) {
+    EXPECT_EQ(a.cells[i].key, b.cells[i].key);
+  }
+  Cell c = a.cells[0];
+  std::string key = RunKey(c);
+  EXPECT_EQ(key, c.key);
+  c.solver.label = "renamed";
+  EXPECT_EQ(RunKey(c), key);
+  c.solver.options.push_back({"max_iter", "5"});
+  EXPECT_NE(RunKey(c), key);
+  Cell d = a.cells[0];
+  d.intervals += 1;
+  EXPECT_NE(RunKey(d), key);
+  Cell e = a.cells[0];
+  e.settings.optimality_tolerance *= 10;
+  EXPECT_NE(RunKey(e), key);
+  // The JSON round trip of the worker protocol keeps the key.
+  EXPECT_EQ(RunKey(Cell::FromJson(a.cells[0].ToJson())), key);
+}
+
+TEST(SuiteTest, ShardsPartitionTheCellsDeterministically) {
+  Suite s = Load(kSuite);
+  std::multiset<std::string> seen;
+  size_t largest = 0, smallest = s.cells.size();
+  for (int k = 1; k <= 3; ++k) {
+    auto shard = Shard(s.cells, k, 3);
+    EXPECT_EQ(shard.size(), Shard(s.cells, k, 3).size());
+    largest = std::max(largest, shard.size());
+    smallest = std::min(smallest, shard.size());
+    for (const Cell& c : shard) seen.insert(c.key);
+  }
+  EXPECT_EQ(seen.size(), s.cells.size());
+  EXPECT_EQ(std::set<std::string>(seen.begin(), seen.end()).size(),
+            s.cells.size());
+  EXPECT_LE(largest - smallest, 1u);
+}
+
+TEST(SuiteTest, FiltersMatchGlobsAndRejectUnknownFields) {
+  Suite s = Load(kSuite);
+  CellFilter f("solver_label=adapt*,intervals!=20");
+  int n = 0;
+  for (const Cell& c : s.cells) {
+    if (f.Matches(c)) {
+      ++n;
+      EXPECT_EQ(c.solver.label, "adaptive");
+      EXPECT_NE(c.intervals, 20);
+    }
+  }
+  EXPECT_EQ(n, 2 * 2);  // N = 10 and 7, two repetitions, seed 0.
+  EXPECT_THROW(CellFilter("colour=red"), UsageError);
+  EXPECT_THROW(CellFilter("solver"), UsageError);
+}
+
+TEST(SuiteTest, ErrorsNameFileLineAndKey) {
+  std::string path = WriteTemp(
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n"
+      "grids: [10, -1]\n");
+  try {
+    LoadSuite(path, testing::BuildRegistry(), {});
+    FAIL() << "no error";
+  } catch (const SuiteError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ":4:"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("key 'grids'"), std::string::npos)
+        << e.what();
+  }
+  unlink(path.c_str());
+}
+
+TEST(ProfileTest, RatiosToTheBestMethodPerInstance) {
+  const double inf = std::numeric_limits<double>::infinity();
+  // Instance p1: a = 1, b = 2. p2: a = 3, b = 3. p3: a fails, b = 5.
+  auto p = PerformanceProfile({{"p1", {{"a", 1}, {"b", 2}}},
+                               {"p2", {{"a", 3}, {"b", 3}}},
+                               {"p3", {{"a", inf}, {"b", 5}}}});
+  ASSERT_EQ(p.methods, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(p.instances, 3);
+  auto at = [&](int m, double tau) {
+    for (size_t k = 0; k < p.taus.size(); ++k) {
+      if (p.taus[k] == tau) return p.rho[m][k];
+    }
+    ADD_FAILURE() << "no tau " << tau;
+    return -1.0;
+  };
+  EXPECT_DOUBLE_EQ(at(0, 1), 2.0 / 3);    // a best on p1, tied on p2.
+  EXPECT_DOUBLE_EQ(at(0, 100), 2.0 / 3);  // Never solves p3.
+  EXPECT_DOUBLE_EQ(at(1, 1), 2.0 / 3);    // Tied on p2, alone on p3.
+  EXPECT_DOUBLE_EQ(at(1, 2), 1.0);        // 2x on p1.
+}
+
+}  // namespace
+}  // namespace trajbench::host
