@@ -20,6 +20,13 @@ foreach(fault fault_solvers nan_problem)
     OUTPUT_DIRECTORY ${TRAJBENCH_FAULT_PLUGIN_DIR})
 endforeach()
 
+# Test models as a problem library of their own.
+set(TRAJBENCH_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/test_plugins)
+trajbench_add_plugin(test_problems
+  SOURCES plugins/test_problems.cpp
+  LIBRARIES trajbench_warnings
+  OUTPUT_DIRECTORY ${TRAJBENCH_TEST_PLUGIN_DIR})
+
 add_executable(trajbench_tests
   derivative_test.cpp
   hermite_simpson_test.cpp
@@ -27,17 +34,21 @@ add_executable(trajbench_tests
   options_test.cpp
   trajectory_test.cpp
   metrics_test.cpp
+  transcription_conformance_test.cpp
+  free_final_time_test.cpp
   suite_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
-  TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}")
-add_dependencies(trajbench_tests trajbench_problems trajbench_hermite_simpson
-  trajbench_ipopt trajbench_linear broken_bad_abi broken_bad_build_tag
-  broken_no_entry broken_throwing_factory test_fault_solvers test_nan_problem)
-gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60)
+  TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"
+  TRAJBENCH_TEST_PLUGIN_DIR="${TRAJBENCH_TEST_PLUGIN_DIR}")
+# Every plugin of the tree is built before the tests run (they enumerate
+# them at run time).
+get_property(all_plugins GLOBAL PROPERTY TRAJBENCH_PLUGIN_TARGETS)
+add_dependencies(trajbench_tests ${all_plugins})
+gtest_discover_tests(trajbench_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST)
 
 add_test(NAME cli_errors
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:trajbench>)
