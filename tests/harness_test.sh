@@ -14,13 +14,13 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 ok() { echo "ok: $*"; }
 q() { sqlite3 "$1" "$2"; }
 
-# 1. Faults: four rows with the right statuses; the other runs finish.
+# 1. Faults: a row for each with the right status; the other runs finish.
 "$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
   --db "$tmp/faults.db" --jobs 2 >"$tmp/faults.log" 2>&1
 rc=$?
 [ "$rc" -eq 0 ] || fail "faults suite exited $rc: $(tail -5 "$tmp/faults.log")"
 got=$(q "$tmp/faults.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
-want="double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
+want="double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
 [ "$got" = "$want" ] && ok "fault statuses" || fail "fault statuses: got '$got', want '$want'"
 sig=$(q "$tmp/faults.db" "SELECT signal || ' ' || native_message FROM runs WHERE solver = 'segfault-solver'")
 [[ "$sig" == "11 killed by signal 11"* ]] && ok "crash names its signal" || fail "crash message: $sig"

@@ -1,11 +1,12 @@
 // Solvers that fail the way real code fails, for the isolation tests: one
 // dereferences a null pointer, one never returns (and ignores SIGTERM, so
-// the runner must escalate to SIGKILL), one allocates without bound. The
-// runner must record each as a row (crashed, timeout, out_of_memory) and go
-// on with the suite.
+// the runner must escalate to SIGKILL), one allocates without bound, one
+// returns NaN. The runner must record each as a row (crashed, timeout,
+// out_of_memory, eval_error) and go on with the suite.
 #include <signal.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -75,6 +76,24 @@ class HogSolver final : public trajbench::SolverBase {
   }
 };
 
+// Claims success at a point full of NaN: the harness must not believe it.
+class NanSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<NanSolver>("nan-solver",
+                                "returns NaN and says it solved the NLP");
+  }
+  explicit NanSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    result->z.assign(nlp.dims().n, NAN);
+    result->status = trajbench::SolveStatus::kSolved;
+    result->native_message = "solved (not really)";
+  }
+};
+
 }  // namespace
 
-TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver);
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver);

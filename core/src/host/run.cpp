@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -229,6 +230,14 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     r.iterations = solved.iterations;
     r.history = std::move(solved.history);
     r.solver_settings = std::move(solved.settings);
+    // A point with NaN or Inf is no solution, whatever the solver says.
+    if (std::any_of(solved.z.begin(), solved.z.end(),
+                    [](double v) { return !std::isfinite(v); })) {
+      r.status = SolveStatus::kEvalError;
+      r.error = "the solver returned a point with NaN or Inf (it reported " +
+                std::string(SolveStatusName(solved.status)) + ")";
+      return r;
+    }
 
     // The harness's own figures, from the returned point only.
     if (static_cast<int>(solved.z.size()) != r.nlp_dims.n) {
