@@ -135,7 +135,26 @@ solvers: [{name: ipopt, options: {tolerance: 1}}]"
 [ ! -e "$tmp/bad.db" ] && ok "no database created for a malformed suite" ||
   fail "a malformed suite created a database"
 
-# 6. Reports in every format.
+# 6. Capabilities: --dry-run lists the cells that cannot run with the
+# reason; the run records them as skipped without starting a worker.
+cat >"$tmp/caps.yaml" <<'YAML'
+problems: [double-integrator]
+transcriptions: [hermite-simpson, multiple-shooting]
+solvers: [needs-hessian-solver]
+YAML
+out=$("$bin" run "$tmp/caps.yaml" --plugin-dir "$faults" --dry-run 2>&1)
+if grep -q "2 cells, 1 to run, 1 skipped by capability" <<<"$out" &&
+  grep -q "needs an exact Hessian, which transcription 'multiple-shooting' does not provide" <<<"$out"; then
+  ok "dry run lists the skipped cell and why"
+else
+  fail "dry run: $out"
+fi
+"$bin" run "$tmp/caps.yaml" --plugin-dir "$faults" --db "$tmp/caps.db" >/dev/null 2>&1
+got=$(q "$tmp/caps.db" "SELECT transcription || ':' || status || ':' || COALESCE(exit_code, 'none') FROM runs ORDER BY transcription" | tr '\n' ' ')
+[ "$got" = "hermite-simpson:iteration_limit:0 multiple-shooting:skipped:none " ] &&
+  ok "skipped cell recorded without a worker" || fail "capability rows: $got"
+
+# 7. Reports in every format.
 for f in md csv json latex; do
   "$bin" report "$tmp/all.db" --format $f --out "$tmp/r.$f" || fail "report --format $f"
 done

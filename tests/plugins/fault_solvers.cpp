@@ -94,6 +94,29 @@ class NanSolver final : public trajbench::SolverBase {
   }
 };
 
+// Declares that it needs an exact Hessian: a cell with a transcription that
+// provides none must be skipped, with the reason, before any worker starts.
+class NeedsHessianSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    auto m = FaultMeta<NeedsHessianSolver>("needs-hessian-solver",
+                                           "needs an exact Hessian");
+    m.capabilities = trajbench::kNeedsExactHessian;
+    return m;
+  }
+  explicit NeedsHessianSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    result->z.resize(nlp.dims().n);
+    nlp.InitialPoint(result->z.data());
+    result->status = trajbench::SolveStatus::kIterationLimit;
+    result->native_message = "returns the initial point";
+  }
+};
+
 }  // namespace
 
-TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver);
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver,
+                 NeedsHessianSolver);
