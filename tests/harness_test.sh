@@ -163,4 +163,30 @@ python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'
   ok "json report" || fail "json report"
 [ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
 
+# 8. The CI baseline: identical results pass; a lost solve or a moved
+# objective fails.
+"$src/scripts/baseline" write "$tmp/all.db" "$tmp/baseline.json" >/dev/null
+"$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >/dev/null &&
+  ok "baseline: same results pass" || fail "baseline compare of identical results"
+python3 - "$tmp/baseline.json" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))
+first = sorted(b["cells"])[0]
+b["cells"][first]["objective"] *= 1 + 1e-3
+json.dump(b, open(sys.argv[1], "w"))
+PY
+if "$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >"$tmp/bl.out"; then
+  fail "baseline: a moved objective passed"
+else
+  grep -q "REGRESSIONS" "$tmp/bl.out" && ok "baseline: a moved objective fails" ||
+    fail "baseline output: $(cat "$tmp/bl.out")"
+fi
+sqlite3 "$tmp/all.db" "UPDATE runs SET status = 'iteration_limit' WHERE rowid = 2"
+if "$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >"$tmp/bl.out"; then
+  fail "baseline: a lost solve passed"
+else
+  grep -q "status solved -> iteration_limit" "$tmp/bl.out" && ok "baseline: a lost solve fails" ||
+    fail "baseline output: $(cat "$tmp/bl.out")"
+fi
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }
