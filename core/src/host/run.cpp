@@ -99,6 +99,14 @@ std::string CapabilityGap(const ProblemInfo& info,
       !(transcription.capabilities & kSupportsPathConstraints)) {
     return Describe(transcription) + " does not support path constraints";
   }
+  if (transcription.capabilities & kNeedsFixedInitialState) {
+    for (int i = 0; i < info.nx(); ++i) {
+      if (info.x0_lower[i] != info.x0_upper[i]) {
+        return Describe(transcription) + " needs a fixed initial state (" +
+               info.state_names[i] + "(t_0) is free)";
+      }
+    }
+  }
   if ((solver.capabilities & kNeedsExactHessian) &&
       !(transcription.capabilities & kProvidesHessian)) {
     return Describe(solver) + " needs an exact Hessian, which " +

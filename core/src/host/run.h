@@ -65,8 +65,9 @@ struct RunResult {
 };
 
 // Why this transcription and solver cannot run this problem (free final
-// time, path constraints, exact Hessian), or empty if they can. The suite
-// runner asks it to skip cells before it starts a worker; RunOne asks it too.
+// time, path constraints, fixed initial state, exact Hessian), or empty if
+// they can. The suite runner asks it to skip cells before it starts a
+// worker; RunOne asks it too.
 std::string CapabilityGap(const ProblemInfo& info,
                           const PluginRecord& transcription,
                           const PluginRecord& solver);
