@@ -235,7 +235,7 @@ std::vector<Table> Tables(const Data& d) {
       "shifted geometric mean, shift {} s, failures at the time limit)",
       kTimeShift);
   s.header = {"method",       "runs",         "successes", "success rate",
-              "time sgm [s]", "median |gap|", "skipped"};
+              "time sgm [s]", "median abs(gap)", "skipped"};
   for (const auto& m : d.summary) {
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
