@@ -80,6 +80,9 @@ else
   fail "SIGINT: exit $rc, state '$state', $n runs"
 fi
 
+conc=$(q "$tmp/kill.db" "SELECT e.jobs || ':' || MIN(r.concurrent) || MAX(r.concurrent) FROM runs r JOIN experiments e ON e.id = r.experiment_id GROUP BY e.id ORDER BY e.id" | tr '\n' ' ')
+[ "$conc" = "1:00 2:11 " ] && ok "runs under --jobs 2 are marked concurrent" || fail "concurrency marks: $conc"
+
 # 4. Three shards merged equal the unsharded run in keys and statuses.
 "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/all.db" --jobs 2 >/dev/null 2>&1
 for k in 1 2 3; do

@@ -127,6 +127,14 @@ int RunSuite(const RunOptions& opt) {
     }, old_term{};
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    // A worker that dies before reading its request must not kill the
+    // runner through SIGPIPE; the write then fails and the worker's end is
+    // recorded as usual.
+    struct sigaction ignore {
+    }, old_pipe{};
+    ignore.sa_handler = SIG_IGN;
+    sigemptyset(&ignore.sa_mask);
+    sigaction(SIGPIPE, &ignore, &old_pipe);
     g_stop = 0;
 
     const bool live = opt.live_progress == 1 ||
@@ -214,6 +222,7 @@ int RunSuite(const RunOptions& opt) {
     progress(true);
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
+    sigaction(SIGPIPE, &old_pipe, nullptr);
     store.EndExperiment(experiment, interrupted ? "interrupted" : "completed");
     std::cerr << fmt::format(
         "trajbench run: {} {} runs ({} failed) in {}; database {}\n",
