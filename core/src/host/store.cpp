@@ -33,7 +33,7 @@ CREATE TABLE IF NOT EXISTS iterations (
   PRIMARY KEY (run_key, iteration));
 CREATE TABLE IF NOT EXISTS trajectories (
   run_key TEXT PRIMARY KEY, nx INTEGER, nu INTEGER,
-  t TEXT, x TEXT, u TEXT);
+  t TEXT, x TEXT, u TEXT, state_names TEXT, control_names TEXT);
 )SQL";
 
 std::string Now() {
@@ -449,13 +449,16 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
     }
     auto t = o.result.find("trajectory");
     if (t != o.result.end() && t->is_object()) {
-      Statement s(db_, "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?)");
+      Statement s(db_,
+                  "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
       s.Bind(1, o.cell.key);
       s.Bind(2, t->value("nx", 0));
       s.Bind(3, t->value("nu", 0));
       s.Bind(4, (*t)["t"].dump());
       s.Bind(5, (*t)["x"].dump());
       s.Bind(6, (*t)["u"].dump());
+      s.Bind(7, t->value("state_names", nlohmann::json::array()).dump());
+      s.Bind(8, t->value("control_names", nlohmann::json::array()).dump());
       s.Step(db_);
     }
     Exec("COMMIT");

@@ -66,6 +66,16 @@ int WorkerMain() {
     out = ToJson(result);
     if (request.value("trajectory", false) && !result.trajectory.t.empty()) {
       out["trajectory"] = TrajectoryJson(result.trajectory);
+      // Names for plots (RunResult does not keep the problem's info).
+      try {
+        auto problem = Registry::Create<Problem>(
+            registry.Require(PluginKind::kProblem, cell.problem.name),
+            cell.problem.options);
+        out["trajectory"]["state_names"] = problem->info().state_names;
+        out["trajectory"]["control_names"] = problem->info().control_names;
+      } catch (const std::exception&) {
+        // The run already created this problem; names are a nicety.
+      }
     }
   } catch (const UsageError& e) {
     out = Failure("error", e.what());
