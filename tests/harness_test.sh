@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The suite runner end to end: isolation of crashing, hanging, memory-hungry
 # and NaN plugins; durability under SIGKILL and --resume; SIGINT; shards
-# merged; malformed suites; reports.
+# merged; malformed suites; capabilities; reports; the CI baseline.
 set -uo pipefail
 bin=$1
 src=$2
