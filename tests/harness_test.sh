@@ -61,6 +61,31 @@ else
   fail "--resume: $now runs in all (want $total), $resumed new (want $((total - kept)))"
 fi
 
+# A worker does not outlive a killed runner (it would escape its time
+# limit): the hanging solver ignores SIGTERM and never returns.
+"$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" --filter solver=hang-solver \
+  --db "$tmp/orphan.db" >/dev/null 2>&1 &
+pid=$!
+worker=""
+for _ in $(seq 1 100); do
+  worker=$(pgrep -P "$pid" | head -1)
+  [ -n "$worker" ] && break
+  sleep 0.05
+done
+sleep 0.3
+kill -KILL "$pid"
+wait "$pid" 2>/dev/null
+sleep 0.5
+st=$(ps -o stat= -p "${worker:-1}" 2>/dev/null)
+if [ -z "$worker" ]; then
+  fail "no worker seen"
+elif [ -n "$st" ] && [[ "$st" != Z* ]]; then
+  fail "worker $worker outlived the killed runner (state $st)"
+  kill -KILL "$worker"
+else
+  ok "the worker died with its runner"
+fi
+
 # 3. SIGINT stops cleanly: finished runs kept, experiment interrupted.
 "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/int.db" --jobs 1 >"$tmp/int.log" 2>&1 &
 pid=$!

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -103,6 +104,7 @@ void WorkerPool::Start(const Cell& cell,
     throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   }
   std::string exe = executable_;
+  const pid_t parent = getpid();
   pid_t pid = fork();
   if (pid < 0)
     throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
@@ -111,6 +113,10 @@ void WorkerPool::Start(const Cell& cell,
     // the parent (which then stops the workers) and a kill reaches every
     // process the plugin may have started.
     setpgid(0, 0);
+    // A worker outlives no runner: if the runner is killed (SIGKILL, no
+    // chance to clean up), nobody enforces the time limit any more.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
     signal(SIGPIPE, SIG_DFL);
