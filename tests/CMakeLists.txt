@@ -10,6 +10,16 @@ foreach(broken bad_abi bad_build_tag no_entry throwing_factory)
     OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
 endforeach()
 
+# Plugins that crash, hang, exhaust memory and return NaN, for the suite
+# runner's isolation tests; also kept out of the default plugin directory.
+set(TRAJBENCH_FAULT_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/fault_plugins)
+foreach(fault fault_solvers nan_problem)
+  trajbench_add_plugin(test_${fault}
+    SOURCES plugins/${fault}.cpp
+    LIBRARIES trajbench_warnings
+    OUTPUT_DIRECTORY ${TRAJBENCH_FAULT_PLUGIN_DIR})
+endforeach()
+
 # Test models as a problem library of their own.
 set(TRAJBENCH_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/test_plugins)
 trajbench_add_plugin(test_problems
@@ -26,7 +36,8 @@ add_executable(trajbench_tests
   metrics_test.cpp
   transcription_conformance_test.cpp
   free_final_time_test.cpp
-  convergence_test.cpp)
+  convergence_test.cpp
+  suite_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)
@@ -47,3 +58,12 @@ add_test(NAME install_out_of_tree_plugin
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(install_out_of_tree_plugin PROPERTIES RUN_SERIAL TRUE)
 add_subdirectory(solvers)
+
+add_test(NAME harness_suite_runner
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.sh
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
+# The runner starts its own workers (up to 2) and measures nothing timed.
+set_tests_properties(harness_suite_runner PROPERTIES PROCESSORS 2)
+add_test(NAME harness_plots
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})

@@ -3,6 +3,7 @@
 //   trajbench plugins   every plugin found, and every library that failed
 //   trajbench problems  every problem with dimensions, horizon, reference
 //   trajbench solve     one run, as a readable block or --json
+//   trajbench run, merge, report   the harness (harness_cli.h)
 //
 // Exit codes: 0 success (for solve: the run completed, whatever its status);
 // 1 the run could not complete (a plugin failed to create or initialize);
@@ -13,6 +14,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "harness_cli.h"
 #include "host/convergence.h"
 #include "host/loader.h"
 #include "host/run.h"
@@ -153,6 +155,8 @@ int main(int argc, char** argv) {
       ->default_val(spec.settings.max_wall_time);
   solve->add_flag("--json", json, "Print one JSON object");
 
+  trajbench::cli::HarnessCommands harness(app, plugin_dirs);
+
   trajbench::host::RunSpec conv;
   std::vector<int> conv_intervals = {10, 20, 40, 80};
   auto* convergence = app.add_subcommand(
@@ -185,6 +189,8 @@ int main(int argc, char** argv) {
     std::cerr << "trajbench: " << e.what() << "\n";
     return 2;
   }
+
+  if (auto code = harness.Dispatch(argc, argv)) return *code;
 
   Registry registry;
   registry.LoadAll(plugin_dirs);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -87,6 +88,33 @@ std::string Describe(const PluginRecord& p) {
 
 }  // namespace
 
+std::string CapabilityGap(const ProblemInfo& info,
+                          const PluginRecord& transcription,
+                          const PluginRecord& solver) {
+  if (info.free_final_time &&
+      !(transcription.capabilities & kSupportsFreeFinalTime)) {
+    return Describe(transcription) + " does not support a free final time";
+  }
+  if (info.num_path > 0 &&
+      !(transcription.capabilities & kSupportsPathConstraints)) {
+    return Describe(transcription) + " does not support path constraints";
+  }
+  if (transcription.capabilities & kNeedsFixedInitialState) {
+    for (int i = 0; i < info.nx(); ++i) {
+      if (info.x0_lower[i] != info.x0_upper[i]) {
+        return Describe(transcription) + " needs a fixed initial state (" +
+               info.state_names[i] + "(t_0) is free)";
+      }
+    }
+  }
+  if ((solver.capabilities & kNeedsExactHessian) &&
+      !(transcription.capabilities & kProvidesHessian)) {
+    return Describe(solver) + " needs an exact Hessian, which " +
+           Describe(transcription) + " does not provide";
+  }
+  return "";
+}
+
 RunResult RunOne(const Registry& registry, const RunSpec& spec) {
   RunResult r;
   r.spec = spec;
@@ -160,26 +188,9 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
       r.native_message = why;
       return r;
     };
-    if (info.free_final_time &&
-        !(trans_rec.capabilities & kSupportsFreeFinalTime)) {
-      return skip(Describe(trans_rec) + " does not support a free final time");
-    }
-    if (info.num_path > 0 &&
-        !(trans_rec.capabilities & kSupportsPathConstraints)) {
-      return skip(Describe(trans_rec) + " does not support path constraints");
-    }
-    if (trans_rec.capabilities & kNeedsFixedInitialState) {
-      for (int i = 0; i < info.nx(); ++i) {
-        if (info.x0_lower[i] != info.x0_upper[i]) {
-          return skip(Describe(trans_rec) + " needs a fixed initial state (" +
-                      info.state_names[i] + "(t_0) is free)");
-        }
-      }
-    }
-    if ((solver_rec.capabilities & kNeedsExactHessian) &&
-        !(trans_rec.capabilities & kProvidesHessian)) {
-      return skip(Describe(solver_rec) + " needs an exact Hessian, which " +
-                  Describe(trans_rec) + " does not provide");
+    if (std::string gap = CapabilityGap(info, trans_rec, solver_rec);
+        !gap.empty()) {
+      return skip(gap);
     }
 
     auto transcription =
@@ -227,6 +238,14 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     r.iterations = solved.iterations;
     r.history = std::move(solved.history);
     r.solver_settings = std::move(solved.settings);
+    // A point with NaN or Inf is no solution, whatever the solver says.
+    if (std::any_of(solved.z.begin(), solved.z.end(),
+                    [](double v) { return !std::isfinite(v); })) {
+      r.status = SolveStatus::kEvalError;
+      r.error = "the solver returned a point with NaN or Inf (it reported " +
+                std::string(SolveStatusName(solved.status)) + ")";
+      return r;
+    }
 
     // The harness's own figures, from the returned point only.
     if (static_cast<int>(solved.z.size()) != r.nlp_dims.n) {

@@ -1,0 +1,122 @@
+// Solvers that fail the way real code fails, for the isolation tests: one
+// dereferences a null pointer, one never returns (and ignores SIGTERM, so
+// the runner must escalate to SIGKILL), one allocates without bound, one
+// returns NaN. The runner must record each as a row (crashed, timeout,
+// out_of_memory, eval_error) and go on with the suite.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "trajbench/plugin.h"
+
+namespace {
+
+template <class Self>
+trajbench::PluginMeta FaultMeta(const char* name, const char* what) {
+  trajbench::PluginMeta m;
+  m.name = name;
+  m.version = "0.0";
+  m.description = what;
+  return m;
+}
+
+class SegfaultSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<SegfaultSolver>("segfault-solver",
+                                     "dereferences a null pointer");
+  }
+  explicit SegfaultSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    volatile int* p = nullptr;
+    result->iterations = *p;  // SIGSEGV.
+  }
+};
+
+class HangSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<HangSolver>("hang-solver",
+                                 "never returns and ignores SIGTERM");
+  }
+  explicit HangSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult*) override {
+    signal(SIGTERM, SIG_IGN);
+    while (true) pause();
+  }
+};
+
+class HogSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<HogSolver>("hog-solver",
+                                "allocates and touches memory without bound");
+  }
+  explicit HogSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    std::vector<char*> blocks;
+    while (true) {
+      char* b = new char[64 << 20];
+      std::memset(b, 1, 64 << 20);  // Really use it.
+      blocks.push_back(b);
+      result->iterations = static_cast<int>(blocks.size());
+    }
+  }
+};
+
+// Claims success at a point full of NaN: the harness must not believe it.
+class NanSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<NanSolver>("nan-solver",
+                                "returns NaN and says it solved the NLP");
+  }
+  explicit NanSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    result->z.assign(nlp.dims().n, NAN);
+    result->status = trajbench::SolveStatus::kSolved;
+    result->native_message = "solved (not really)";
+  }
+};
+
+// Declares that it needs an exact Hessian: a cell with a transcription that
+// provides none must be skipped, with the reason, before any worker starts.
+class NeedsHessianSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    auto m = FaultMeta<NeedsHessianSolver>("needs-hessian-solver",
+                                           "needs an exact Hessian");
+    m.capabilities = trajbench::kNeedsExactHessian;
+    return m;
+  }
+  explicit NeedsHessianSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    result->z.resize(nlp.dims().n);
+    nlp.InitialPoint(result->z.data());
+    result->status = trajbench::SolveStatus::kIterationLimit;
+    result->native_message = "returns the initial point";
+  }
+};
+
+}  // namespace
+
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver,
+                 NeedsHessianSolver);
