@@ -1,5 +1,6 @@
 // Exact derivatives of every problem against central differences, at random
 // points; and the checker itself catches a wrong derivative.
+#include <cmath>
 #include <random>
 
 #include "test_util.h"
@@ -17,14 +18,31 @@ struct RandomPoint {
   double w;
 };
 
+// States and controls are drawn inside their bounds where the box meets
+// them (a problem need not be finite outside its bounds: the Goddard
+// rocket's drag exp(-500 (h - 1)) overflows below h = 1 - 1.4).
+double InBounds(double v, double lo, double hi) {
+  if (lo >= hi) return lo;
+  if (v >= lo && v <= hi) return v;
+  // Reflect into [lo, hi] at distance |v - bound| from the nearer finite
+  // bound, wrapped into the interval.
+  const double span = std::isfinite(hi - lo) ? hi - lo : 4.0;
+  const double d = std::fmod(v < lo ? lo - v : v - hi, span);
+  return v < lo ? lo + d : hi - d;
+}
+
 RandomPoint Draw(const ProblemInfo& info, std::mt19937& rng) {
   std::uniform_real_distribution<double> d(-2.0, 2.0);
   RandomPoint p;
   p.t =
       info.initial_time + (info.final_time - info.initial_time) *
                               std::uniform_real_distribution<double>(0, 1)(rng);
-  for (int i = 0; i < info.nx(); ++i) p.x.push_back(d(rng));
-  for (int j = 0; j < info.nu(); ++j) p.u.push_back(3 * d(rng));
+  for (int i = 0; i < info.nx(); ++i) {
+    p.x.push_back(InBounds(d(rng), info.x_lower[i], info.x_upper[i]));
+  }
+  for (int j = 0; j < info.nu(); ++j) {
+    p.u.push_back(InBounds(3 * d(rng), info.u_lower[j], info.u_upper[j]));
+  }
   for (int i = 0; i < info.nx(); ++i) p.mu.push_back(d(rng));
   for (int r = 0; r < info.num_path; ++r) p.nu.push_back(d(rng));
   p.w = d(rng);

@@ -1,5 +1,6 @@
 // The hermite-simpson transcription: exact sparse derivatives at random
 // points, a fixed structure, and solutions with Ipopt against known optima.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -50,11 +51,16 @@ TEST_P(HermiteSimpsonDerivatives, JacobianAndHessianMatchCentralDifferences) {
   const NlpDims d = t.nlp->dims();
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 0.5);
-  std::vector<double> z0(d.n);
+  std::vector<double> z0(d.n), zl(d.n), zu(d.n), gl(d.m), gu(d.m);
   t.nlp->InitialPoint(z0.data());
+  t.nlp->Bounds(zl.data(), zu.data(), gl.data(), gu.data());
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<double> z(z0), lambda(d.m);
-    for (double& v : z) v += noise(rng);
+    // Perturbed points inside the variable bounds, where the solver
+    // evaluates (a problem need not be finite outside its bounds).
+    for (int i = 0; i < d.n; ++i) {
+      z[i] = std::clamp(z[i] + noise(rng), zl[i], zu[i]);
+    }
     for (double& v : lambda) v = noise(rng);
     DerivativeCheckReport r =
         CheckNlpDerivatives(*t.nlp, z, 0.5 + trial, lambda);

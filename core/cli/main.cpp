@@ -134,6 +134,10 @@ int main(int argc, char** argv) {
       ->default_val("linear");
   solve->add_option("--option", spec.options,
                     "plugin.key=value, for any plugin of the run (repeatable)");
+  std::vector<std::string> params;
+  solve->add_option("--param", params,
+                    "problem.key=value: a parameter of the problem "
+                    "(repeatable; recorded in options.problem)");
   solve
       ->add_option("--tolerance", spec.settings.optimality_tolerance,
                    "Optimality tolerance mapped onto every solver")
@@ -160,6 +164,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "trajbench: " << e.what() << "\n";
     return 2;
+  }
+
+  // --param is the problem-parameter spelling of --option: it must name the
+  // run's problem.
+  for (const std::string& p : params) {
+    if (p.rfind(spec.problem + ".", 0) != 0 || p.find('=') == p.npos) {
+      std::cerr << "trajbench: --param '" << p << "': expected " << spec.problem
+                << ".key=value\n";
+      return 2;
+    }
+    spec.options.push_back(p);
   }
 
   Registry registry;

@@ -1,0 +1,123 @@
+// The lecture's kinematic car (Pepy, Lambert and Mounier 2006):
+// ../shared/problems.md section A2.
+//
+//   x = (p_x, p_y, theta), u = (v, s): forward speed and steering angle,
+//   x' = (v cos theta, v sin theta, (v / L) tan s), L = 1 m,
+//   x(0) = 0, T = 5 s fixed, x(T) free, target xbar = (3, 2, pi/2),
+//   J = 1/2 |x(T) - xbar|^2 + (r/2) int_0^T (v^2 + s^2) dt, r = 1e-2.
+// No constraints by default (single shooting with gradient descent applies);
+// tan s is singular at |s| = pi/2, where an evaluation is an evaluation
+// error. Parameter steer_limit (default none) adds |s| <= steer_limit.
+// Reference: COMPUTED by this project (none published).
+#ifndef TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
+#define TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
+
+#include <cmath>
+
+#include "trajbench/problem_model.h"
+
+namespace trajbench::problems {
+
+class KinematicCar {
+ public:
+  static constexpr int kStates = 3;
+  static constexpr int kControls = 2;
+
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "kinematic-car";
+    m.version = "1.0";
+    m.description =
+        "the lecture's car, 1/2 |x(T) - xbar|^2 + r/2 int (v^2 + s^2)";
+    m.options = {
+        {"wheelbase", OptionType::kDouble, "1", "L, m", {}},
+        {"duration", OptionType::kDouble, "5", "T, s", {}},
+        {"target_x", OptionType::kDouble, "3", "xbar_1, m", {}},
+        {"target_y", OptionType::kDouble, "2", "xbar_2, m", {}},
+        {"target_theta",
+         OptionType::kDouble,
+         "1.5707963267948966",
+         "xbar_3, rad",
+         {}},
+        {"r", OptionType::kDouble, "1e-2", "control regularization", {}},
+        {"steer_limit",
+         OptionType::kDouble,
+         "inf",
+         "|s| <= steer_limit, rad (inf: none)",
+         {}},
+    };
+    return m;
+  }
+
+  explicit KinematicCar(const Options& p)
+      : L_(p.GetDouble("wheelbase")),
+        T_(p.GetDouble("duration")),
+        target_{p.GetDouble("target_x"), p.GetDouble("target_y"),
+                p.GetDouble("target_theta")},
+        r_(p.GetDouble("r")),
+        steer_limit_(p.GetDouble("steer_limit")) {
+    if (!(T_ > 0)) throw OptionError("kinematic-car: duration must be > 0");
+    if (!(steer_limit_ > 0))
+      throw OptionError("kinematic-car: steer_limit must be positive");
+  }
+
+  ProblemInfo Info() const {
+    ProblemInfo info;
+    info.description = Meta().description;
+    info.state_names = {"px", "py", "theta"};
+    info.state_units = {"m", "m", "rad"};
+    info.control_names = {"v", "s"};
+    info.control_units = {"m/s", "rad"};
+    info.final_time = T_;
+    info.x_lower.assign(3, -kInfinity);
+    info.x_upper.assign(3, kInfinity);
+    info.u_lower = {-kInfinity, -steer_limit_};
+    info.u_upper = {kInfinity, steer_limit_};
+    info.x0_lower = info.x0_upper = {0, 0, 0};
+    info.xf_lower.assign(3, -kInfinity);
+    info.xf_upper.assign(3, kInfinity);
+    info.default_intervals = 50;
+    const bool defaults = L_ == 1 && T_ == 5 && target_[0] == 3 &&
+                          target_[1] == 2 && target_[2] == M_PI / 2 &&
+                          r_ == 1e-2 && std::isinf(steer_limit_);
+    if (defaults) {
+      info.has_reference = true;
+      info.reference.objective = kReference;
+      info.reference.kind = ReferenceKind::kComputed;
+      info.reference.source = kSource;
+      info.reference.tolerance = 1e-6;
+    }
+    return info;
+  }
+
+  template <class S>
+  Vec<S, 3> Dynamics(const S&, const Vec<S, 3>& x, const Vec<S, 2>& u) const {
+    using std::cos;
+    using std::sin;
+    using std::tan;
+    return Vec<S, 3>(u(0) * cos(x(2)), u(0) * sin(x(2)), u(0) / L_ * tan(u(1)));
+  }
+  template <class S>
+  S RunningCost(const S&, const Vec<S, 3>&, const Vec<S, 2>& u) const {
+    return 0.5 * r_ * (u(0) * u(0) + u(1) * u(1));
+  }
+  template <class S>
+  S TerminalCost(const S&, const Vec<S, 3>& x) const {
+    S j = S(0.0);
+    for (int i = 0; i < 3; ++i)
+      j += 0.5 * (x(i) - target_[i]) * (x(i) - target_[i]);
+    return j;
+  }
+
+ private:
+  static constexpr double kReference = 0.0;
+  static constexpr const char* kSource = "";
+
+  double L_, T_;
+  double target_[3];
+  double r_, steer_limit_;
+};
+
+}  // namespace trajbench::problems
+
+#endif  // TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
