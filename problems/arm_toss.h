@@ -79,16 +79,8 @@ class ArmToss {
         land_x_(p.GetDouble("land_x")),
         defaults_(w_ == 100 && c1_ == 10 && c2_ == 1e-3 && w_land_ == 100 &&
                   land_x_ == 3.0) {
-    // Rest pose: wrist at (0, -1.4) by two-link IK, elbow to the right.
-    const double wx = 0.0, wy = -(kReach - kLinks[2]);
-    const double d2 = wx * wx + wy * wy;
-    const double c2 = (d2 - kLinks[0] * kLinks[0] - kLinks[1] * kLinks[1]) /
-                      (2 * kLinks[0] * kLinks[1]);
-    const double t2 = -std::acos(c2);  // Elbow-right for a downward target.
-    const double t1 =
-        std::atan2(wy, wx) - std::atan2(kLinks[1] * std::sin(t2),
-                                        kLinks[0] + kLinks[1] * std::cos(t2));
-    rest_ = {t1, t2, -M_PI / 2 - t1 - t2};
+    rest_ = RadialPose(-M_PI / 2);
+    release_ = RadialPose(M_PI / 4);
   }
 
   ProblemInfo Info() const {
@@ -112,10 +104,13 @@ class ArmToss {
       info.xf_upper.assign(6, kInfinity);
     }
     info.default_intervals = 50;
-    // No guess in the source: the rest pose, at rest (this project's choice).
+    // No guess in the source (this project's choice): toss, the rest pose at
+    // rest; land, from the rest pose to the release pose (x~(T/2) with the
+    // last link radial), at rest, so that the landing point is defined.
+    const std::array<double, 3>& end = land_ ? release_ : rest_;
     info.guess_times = {0.0, 1.0};
     info.guess_states = {rest_[0], rest_[1], rest_[2], 0, 0, 0,
-                         rest_[0], rest_[1], rest_[2], 0, 0, 0};
+                         end[0],   end[1],   end[2],   0, 0, 0};
     info.guess_controls = {0, 0, 0, 0, 0, 0};
     if (defaults_) {
       info.has_reference = true;
@@ -188,6 +183,20 @@ class ArmToss {
   static constexpr double kLandReference = 0.0;
   static constexpr const char* kLandSource = "";
 
+  // The pose whose end effector is at kReach (cos a, sin a) with the last
+  // link radial: the wrist at (kReach - l3)(cos a, sin a) by two-link
+  // inverse kinematics, elbow-right branch (theta_2 < 0). For a = -pi/2 this
+  // is the rest pose theta~: wrist at (0, -1.4).
+  static std::array<double, 3> RadialPose(double a) {
+    const double r = kReach - kLinks[2];
+    const double c2 = (r * r - kLinks[0] * kLinks[0] - kLinks[1] * kLinks[1]) /
+                      (2 * kLinks[0] * kLinks[1]);
+    const double t2 = -std::acos(c2);
+    const double t1 = a - std::atan2(kLinks[1] * std::sin(t2),
+                                     kLinks[0] + kLinks[1] * std::cos(t2));
+    return {t1, t2, a - t1 - t2};
+  }
+
   template <class S>
   static void Tip(const Vec<S, 6>& x, S* px, S* py) {
     using std::cos;
@@ -205,7 +214,7 @@ class ArmToss {
   bool land_;
   double w_, c1_, c2_, w_land_, land_x_;
   bool defaults_;
-  std::array<double, 3> rest_;
+  std::array<double, 3> rest_, release_;
 };
 
 }  // namespace trajbench::problems

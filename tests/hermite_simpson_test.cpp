@@ -76,7 +76,7 @@ TEST_P(HermiteSimpsonDerivatives, StructureIsFixedAndWellFormed) {
   const NlpDims d = t.nlp->dims();
   const ProblemInfo& info = t.problem->info();
   const int w = info.nx() + info.nu();
-  EXPECT_EQ(d.n, (2 * 5 + 1) * w);
+  EXPECT_EQ(d.n, (2 * 5 + 1) * w + (info.free_final_time ? 1 : 0));
   EXPECT_EQ(d.m, 2 * 5 * info.nx() + (2 * 5 + 1) * info.num_path);
   std::vector<int> r1(d.nnz_jac), c1(d.nnz_jac), r2(d.nnz_jac), c2(d.nnz_jac);
   t.nlp->JacobianStructure(r1.data(), c1.data());

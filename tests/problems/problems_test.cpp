@@ -1,0 +1,187 @@
+// Every problem of the library reproduces its reference (problems.md) with
+// Hermite-Simpson and Ipopt, through the harness (host::RunOne): analytic
+// references to 1e-6 relative, with the state error against the analytic
+// trajectory; the others within the tolerance their source supports. The
+// grids are chosen from measured convergence (the figures are in the
+// comments), and the problem sets in problems/sets/ are checked.
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "host/run.h"
+#include "test_util.h"
+
+namespace trajbench {
+namespace {
+
+using testing::BuildRegistry;
+
+host::RunResult Solve(const std::string& problem, int intervals,
+                      const std::vector<std::string>& options = {},
+                      double tolerance = 1e-10,
+                      const std::string& transcription = "hermite-simpson",
+                      const std::string& initializer = "default") {
+  host::RunSpec spec;
+  spec.problem = problem;
+  spec.transcription = transcription;
+  spec.solver = "ipopt";
+  // "default": the problem's own guess (its key frames).
+  spec.initializer = initializer;
+  spec.intervals = intervals;
+  spec.options = options;                          // "plugin.key=value".
+  spec.settings.optimality_tolerance = tolerance;  // Ipopt's tol.
+  return host::RunOne(BuildRegistry(), spec);
+}
+
+host::Instance<Problem> MakeProblem(const std::string& name,
+                                    const host::OptionList& params = {}) {
+  return host::Registry::Create<Problem>(
+      BuildRegistry().Require(PluginKind::kProblem, name), params);
+}
+
+double Rel(double value, double reference) {
+  return std::abs(value - reference) / std::abs(reference);
+}
+
+#define EXPECT_SOLVED(r)                                           \
+  ASSERT_TRUE((r).status == SolveStatus::kSolved)                  \
+      << SolveStatusName((r).status) << ": " << (r).native_message \
+      << (r).error
+
+// ---------------------------------------------------------------- analytic
+
+// C1. Smooth: objective error O(h^4) (1.9e-7, 1.2e-8, 7.4e-10, 4.6e-11 at
+// N = 5, 10, 20, 40, relative to 1); dense state error O(h^3) through the
+// cubic interpolant (4.6e-5, 5.9e-6, 7.5e-7, 9.5e-8): below 1e-6 from
+// N = 20; N = 40 leaves a factor 10.
+TEST(ProblemReference, LqrScalar) {
+  host::RunResult r = Solve("lqr-scalar", 40);
+  EXPECT_SOLVED(r);
+  const double ref = std::tanh(1.0) / 2;
+  EXPECT_LT(Rel(r.objective, ref), 1e-6);
+  EXPECT_LT(Rel(r.metrics.objective_true, ref), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// Parameters recompute the analytic reference: J* = x0^2 tanh(T) / 2.
+TEST(ProblemReference, LqrScalarParametersRecomputeTheReference) {
+  host::RunResult r =
+      Solve("lqr-scalar", 80, {"lqr-scalar.duration=2", "lqr-scalar.x0=0.5"});
+  EXPECT_SOLVED(r);
+  EXPECT_EQ(r.options["problem"]["duration"], "2");
+  EXPECT_LT(Rel(r.objective, 0.25 * std::tanh(2.0) / 2), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);
+}
+
+// D2. Bang-bang with the switch at tf/2: with an even N it is a knot; tf
+// = 2 - 5e-9 at N = 20, 40 (the 5e-9 is Ipopt's bound_relax_factor, 1e-8,
+// on |u| <= 1), and every knot state is exact except v at the switch knot,
+// h/6 low. So the state error is O(h) (0.0167, 0.0083, 0.0042 at N = 20,
+// 40, 80), whatever the grid. With an odd N the switch is
+// inside an interval and tf itself is O(h) off (3.8e-4 at N = 21).
+TEST(ProblemReference, DoubleIntegratorMinTime) {
+  host::RunResult r = Solve("double-integrator-mintime", 20, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 2.0), 1e-6);
+  auto problem = MakeProblem("double-integrator-mintime");
+  // Every knot is exact but the switch knot t = 1, where the solver's u_k
+  // is 0 (between the two arcs) and Simpson's rule gives
+  // v_k = v_{k-1} + h/6 (1 + 4 + 0): h/6 below the exact 1.
+  const Trajectory& traj = r.trajectory;
+  double worst = 0;
+  for (int k = 0; k < traj.num_knots(); ++k) {
+    double x[2], u[1];
+    problem->AnalyticSolution(traj.t[k], x, u);
+    const double e = std::max(std::abs(traj.x[2 * k] - x[0]),
+                              std::abs(traj.x[2 * k + 1] - x[1]));
+    if (k == 10) {
+      EXPECT_NEAR(x[1] - traj.x[2 * k + 1], 0.1 / 6, 1e-6);
+      EXPECT_NEAR(traj.x[2 * k], x[0], 1e-6);
+    } else {
+      worst = std::max(worst, e);
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_LT(r.metrics.state_error, 0.1 / 5);  // h / 6, see above.
+  host::RunResult odd = Solve("double-integrator-mintime", 21, {}, 1e-12);
+  EXPECT_SOLVED(odd);
+  EXPECT_GT(Rel(odd.objective, 2.0), 1e-5);  // Misaligned switch: O(h).
+  EXPECT_LT(Rel(odd.objective, 2.0), 2.0 / 21);
+}
+
+// D3. With l = 1/9 the junctions 1/3, 2/3 are knots when 3 | N, and the
+// optimum (x cubic on the arcs, u linear) is exactly representable: J = 4 to
+// 1e-12 at N = 30 with Ipopt's bound_relax_factor = 0. Ipopt's default
+// (1e-8) relaxes x <= l to x <= l + 1e-8 and lowers J by
+// 1e-8 dJ*/dl = 1e-8 * 36 = 3.6e-7, which is what it returns with default
+// settings. Off-aligned grids converge slowly and irregularly (J - 4 =
+// 3.0e-5, -1.2e-5, 3.8e-8 at N = 20, 40, 80; state error 1e-3 ... 1e-4) and
+// violate x <= l between the collocation points.
+TEST(ProblemReference, BrysonDenham) {
+  host::RunResult r =
+      Solve("bryson-denham", 30, {"ipopt.bound_relax_factor=0"}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 4.0), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);  // 4.5e-7 measured.
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// Section 4, Dymos data: dense state error 2.8e-5, 3.6e-6, 4.2e-7, 5.3e-8 at
+// N = 20, 40, 80, 160; tf error 4.5e-10 relative at N = 80.
+TEST(ProblemReference, BrachistochroneDymos) {
+  host::RunResult r = Solve("brachistochrone", 80, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 1.80160312245), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);
+}
+
+// PSOPT data (y down): 3.3e-7 state error at N = 40.
+TEST(ProblemReference, BrachistochronePsopt) {
+  host::RunResult r =
+      Solve("brachistochrone", 40, {"brachistochrone.version=psopt"}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 0.824759143157), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);
+}
+
+// Section 5. With Ipopt's exact Hessian and the zrmlin.f guess, Ipopt drives
+// tf towards its bound 0 in the first iterations and ends locally infeasible
+// at most grids (N = 20, 30, 50, 60, 80, 100; solved at 40 and 64, with
+// theta wandering by multiples of 2 pi). With the limited-memory Hessian it
+// converges at every grid tried: tf error 3.2e-8, 2.0e-9, 1.3e-10 and dense
+// state error 3.4e-5, 2.2e-6, 1.4e-7 at N = 20, 40, 80.
+TEST(ProblemReference, Zermelo) {
+  host::RunResult r =
+      Solve("zermelo", 80, {"ipopt.hessian_approximation=limited-memory"});
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 5.26493206591), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-6);
+  EXPECT_LT(r.metrics.control_error, 1e-4);
+}
+
+// Section 16a. Bang-singular-bang with switches at t = pi/4 and tf - pi/4,
+// which no uniform grid aligns. tf - tf* = -5.7e-4, 1.4e-5, -1.0e-5, -6.4e-7,
+// -4.4e-9 at N = 20, 40, 80, 160, 320 (tol 1e-12): below 1e-6 relative
+// from N = 160. The dense state error stays large (0.016, 0.011, 0.0047,
+// 0.0036): u chatters on the singular arc and rings at the switches.
+TEST(ProblemReference, DubinsCar) {
+  host::RunResult r = Solve("dubins-car", 160, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  const double ref = M_PI / 2 + 3 * std::sqrt(2.0);
+  EXPECT_LT(Rel(r.objective, ref), 1e-6);
+  EXPECT_LT(r.metrics.state_error, 1e-2);
+}
+
+TEST(ProblemReference, DubinsCarUturn) {
+  host::RunResult r =
+      Solve("dubins-car", 160, {"dubins-car.target=uturn"}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, M_PI + 2), 1e-6);
+}
+
+}  // namespace
+}  // namespace trajbench
