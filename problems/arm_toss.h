@@ -117,7 +117,8 @@ class ArmToss {
       info.reference.kind = ReferenceKind::kComputed;
       info.reference.objective = land_ ? kLandReference : kTossReference;
       info.reference.source = land_ ? kLandSource : kTossSource;
-      info.reference.tolerance = 1e-6;
+      // N = 200 and 400 differ by 1.6e-9 (toss), 1.3e-9 (land).
+      info.reference.tolerance = 1e-8;
     }
     return info;
   }
@@ -178,10 +179,17 @@ class ArmToss {
   static constexpr double kSwing = 1.0;  // T of the swing, s.
   static constexpr double kGravity = 9.81;
   static constexpr double kGround = -1.0;
-  static constexpr double kTossReference = 0.0;
-  static constexpr const char* kTossSource = "";
-  static constexpr double kLandReference = 0.0;
-  static constexpr const char* kLandSource = "";
+  // This project's: separated Hermite-Simpson + Ipopt (tol 1e-12) from the
+  // default guess, N = 25 ... 400, errors O(h^4); the N = 400 value plus its
+  // Richardson correction (J400 - J200) / 15.
+  static constexpr double kTossReference = 0.8955383158;
+  static constexpr const char* kTossSource =
+      "computed: Hermite-Simpson + Ipopt, N = 200/400 -> 0.895538317561/"
+      "0.895538315937, Richardson";
+  static constexpr double kLandReference = 0.6275229692;
+  static constexpr const char* kLandSource =
+      "computed: Hermite-Simpson + Ipopt, N = 200/400 -> 0.627522967907/"
+      "0.627522969159, Richardson";
 
   // The pose whose end effector is at kReach (cos a, sin a) with the last
   // link radial: the wrist at (kReach - l3)(cos a, sin a) by two-link

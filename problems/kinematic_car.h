@@ -8,7 +8,16 @@
 // No constraints by default (single shooting with gradient descent applies);
 // tan s is singular at |s| = pi/2, where an evaluation is an evaluation
 // error. Parameter steer_limit (default none) adds |s| <= steer_limit.
-// Reference: COMPUTED by this project (none published).
+// Reference: COMPUTED by this project (none published), and only for the
+// variant steer_limit = pi/4 (the steering bound of problems.md 16a). The
+// default problem has no minimizer: the cost of steering is r/2 s^2, bounded
+// for |s| < pi/2, while the yaw rate (v/L) tan s is not, so the car can turn
+// in an arbitrarily short time at vanishing cost. Its infimum is a straight
+// drive of length d = sqrt(13)/1.002 between two instant turns,
+// 0.001 d^2 + (sqrt(13) - d)^2 / 2 = 0.012975, and Hermite-Simpson
+// approaches it from above by steering near pi/2 at the interval midpoints
+// (0.015874, 0.014660, 0.013709 at N = 25, 50, 200; the knot steering stays
+// below 0.06 rad while theta turns by pi/2).
 #ifndef TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
 #define TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
 
@@ -77,15 +86,17 @@ class KinematicCar {
     info.xf_lower.assign(3, -kInfinity);
     info.xf_upper.assign(3, kInfinity);
     info.default_intervals = 50;
-    const bool defaults = L_ == 1 && T_ == 5 && target_[0] == 3 &&
-                          target_[1] == 2 && target_[2] == M_PI / 2 &&
-                          r_ == 1e-2 && std::isinf(steer_limit_);
-    if (defaults) {
+    const bool quarter_pi_variant = L_ == 1 && T_ == 5 && target_[0] == 3 &&
+                                    target_[1] == 2 && target_[2] == M_PI / 2 &&
+                                    r_ == 1e-2 && steer_limit_ == M_PI / 4;
+    if (quarter_pi_variant) {
       info.has_reference = true;
-      info.reference.objective = kReference;
+      info.reference.objective = 0.018813;
       info.reference.kind = ReferenceKind::kComputed;
-      info.reference.source = kSource;
-      info.reference.tolerance = 1e-6;
+      info.reference.source =
+          "computed: Hermite-Simpson + Ipopt (tol 1e-12), N = 50-400 -> "
+          "0.0188105-0.0188146 (the bound on s is active: irregular)";
+      info.reference.tolerance = 1e-4;
     }
     return info;
   }
@@ -110,9 +121,6 @@ class KinematicCar {
   }
 
  private:
-  static constexpr double kReference = 0.0;
-  static constexpr const char* kSource = "";
-
   double L_, T_;
   double target_[3];
   double r_, steer_limit_;

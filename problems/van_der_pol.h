@@ -69,8 +69,9 @@ class VanDerPol {
       info.reference.source =
           "separated Hermite-Simpson, N = 20/40/80 -> 1.0478078/1.0478070/"
           "1.04780691 (problems.md 6a; CTDirect 1.047921, coarse)";
-      // Quoted to 8 digits; the N = 80 value differs by 1e-8.
-      info.reference.tolerance = 1e-7;
+      // Quoted to 8 digits (+-5e-8); this project's mesh limit,
+      // 1.0478069082 (N = 320), is 8e-9 from it.
+      info.reference.tolerance = 5e-8;
     }
     return info;
   }

@@ -19,11 +19,11 @@ namespace {
 
 using testing::BuildRegistry;
 
-host::RunResult Solve(const std::string& problem, int intervals,
-                      const std::vector<std::string>& options = {},
-                      double tolerance = 1e-10,
-                      const std::string& transcription = "hermite-simpson",
-                      const std::string& initializer = "default") {
+inline host::RunResult Solve(
+    const std::string& problem, int intervals,
+    const std::vector<std::string>& options = {}, double tolerance = 1e-10,
+    const std::string& transcription = "hermite-simpson",
+    const std::string& initializer = "default") {
   host::RunSpec spec;
   spec.problem = problem;
   spec.transcription = transcription;
@@ -181,6 +181,105 @@ TEST(ProblemReference, DubinsCarUturn) {
       Solve("dubins-car", 160, {"dubins-car.target=uturn"}, 1e-12);
   EXPECT_SOLVED(r);
   EXPECT_LT(Rel(r.objective, M_PI + 2), 1e-6);
+}
+
+// ------------------------------------------------ numerical references
+
+// 6a. COMPUTED 1.0478069 (8 digits); measured 1.04780784 (N = 20),
+// 1.047806967 (40), 1.0478069119 (80), 1.04780690845 (160),
+// 1.04780690823 (320): the mesh limit is 1.0478069082, 8e-9 from the
+// quoted value, inside its last digit.
+TEST(ProblemReference, VanDerPol) {
+  host::RunResult r = Solve("van-der-pol", 80, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 1.0478069), 5e-8);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// 7. COPS: h(tf) = 1.01283 at nh = 400 with the trapezoidal rule; its own
+// test (COPSBenchmark.jl test/runtests.jl) checks rtol = 1e-4. The same
+// NLP here (direct-transcription, trapezoid, N = 400, COPS guess) gives
+// 1.0128366 (6.5e-6 above 1.01283, just outside its 6-digit rounding);
+// Hermite-Simpson gives 1.0128377, 1.0128406, 1.0128391, 1.0128388 at
+// N = 20, 40, 80, 160 (the singular arc makes it irregular): the continuous
+// optimum is 1.01284 +- 3e-6. The harness flags the HS trajectory
+// infeasible: the quadratic thrust interpolant overshoots 0 <= T <= 3.5 at
+// the switches (bound_violation 0.35).
+TEST(ProblemReference, GoddardRocketCopsTrapezoid) {
+  host::RunResult r =
+      Solve("goddard-rocket", 400, {"direct-transcription.rule=trapezoid"},
+            1e-10, "direct-transcription");
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, -1.01283), 1e-4);
+  EXPECT_NEAR(r.objective, -1.0128366, 1e-6);
+}
+
+TEST(ProblemReference, GoddardRocketHermiteSimpson) {
+  host::RunResult r = Solve("goddard-rocket", 100);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, -1.01283), 1e-4);
+  EXPECT_NEAR(r.objective, -1.01284, 3e-6);
+  EXPECT_LT(r.metrics.defect_max, 1e-6);
+}
+
+// 13. COMPUTED 8.802484 with tf* = 2.5 on its bound; measured 8.80248690,
+// 8.80248400, 8.80248382 at N = 20, 40, 80 (problems.md's own: 8.8024872,
+// 8.8024843 at N = 20, 40).
+TEST(ProblemReference, PendulumSwingup) {
+  host::RunResult r = Solve("pendulum-swingup", 40, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 8.802484), 2e-7);
+  EXPECT_NEAR(r.trajectory.final_time(), 2.5, 1e-8);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// 14. problems.md's own figures at N = 20 and 40 are reproduced to 1e-7;
+// its estimate 34.93 +- 0.01 is not: finer grids converge to 34.9188 (see
+// acrobot_swingup.h), the reference used here, reached at N = 160 to 3e-6.
+TEST(ProblemReference, AcrobotSwingup) {
+  host::RunResult r20 = Solve("acrobot-swingup", 20);
+  EXPECT_SOLVED(r20);
+  EXPECT_LT(Rel(r20.objective, 34.67115), 1e-6);
+  host::RunResult r40 = Solve("acrobot-swingup", 40);
+  EXPECT_SOLVED(r40);
+  EXPECT_LT(Rel(r40.objective, 34.87434), 1e-6);
+  host::RunResult r = Solve("acrobot-swingup", 160, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 34.9188), 1e-5);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// A1. COMPUTED here (errors O(h^4): 2.3e-6, 3.8e-7, 2.6e-8, 1.6e-9
+// between N = 25, 50, 100, 200, 400).
+TEST(ProblemReference, ArmToss) {
+  host::RunResult r = Solve("arm-toss", 200, {}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 0.8955383158), 1e-8);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+TEST(ProblemReference, ArmTossLand) {
+  host::RunResult r = Solve("arm-toss", 200, {"arm-toss.mode=land"}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 0.6275229692), 1e-8);
+}
+
+// A2. The default (no steering bound) has no minimizer (kinematic_car.h):
+// the values stay above the infimum 0.012975 and fall with N. With
+// |s| <= pi/4, COMPUTED 0.018813 +- 1e-4 relative (0.0188105 ... 0.0188146
+// at N = 50 ... 400).
+TEST(ProblemReference, KinematicCar) {
+  host::RunResult r25 = Solve("kinematic-car", 25);
+  host::RunResult r50 = Solve("kinematic-car", 50);
+  EXPECT_SOLVED(r25);
+  EXPECT_SOLVED(r50);
+  EXPECT_GT(r50.objective, 0.012975);
+  EXPECT_LT(r50.objective, r25.objective);
+  host::RunResult r =
+      Solve("kinematic-car", 100,
+            {"kinematic-car.steer_limit=0.78539816339744831"}, 1e-12);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 0.018813), 1e-4);
 }
 
 }  // namespace
