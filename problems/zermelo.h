@@ -64,7 +64,10 @@ class Zermelo {
     info.u_upper = {kInfinity};
     info.x0_lower = info.x0_upper = {x0_, y0_};
     info.xf_lower = info.xf_upper = {0.0, 0.0};
-    info.default_intervals = 20;
+    // N = 40: Ipopt with the exact Hessian converges there from this guess
+    // (at 20, 30, 50, 60, 80 it drives tf to 0 and stops infeasible; see
+    // tests/problems/problems_test.cpp).
+    info.default_intervals = 40;
     // zrmlin.f: linear states, theta = 3.14 * 2/3 constant, tf = 5.
     info.guess_times = {0.0, 1.0};
     info.guess_states = {x0_, y0_, 0.0, 0.0};

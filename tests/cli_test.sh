@@ -43,6 +43,13 @@ expect 2 "malformed option 'ipopt-tol': expected plugin.key=value" -- \
 expect 2 "option 'nlopt.algorithm=LD_MMA' names no plugin of this run" -- \
   "${solve[@]}" --option nlopt.algorithm=LD_MMA
 expect 2 "intervals" -- "${solve[@]}" --intervals -3
+# --param: the problem-parameter spelling of --option (it must name the
+# run's problem); J* = 12 d^2 / T^3 = 48 for d = 2.
+expect 2 "--param 'cartpole.m_pole=0.5': expected double-integrator.key=value" -- \
+  "${solve[@]}" --param cartpole.m_pole=0.5
+expect 2 "distance" -- "${solve[@]}" --param double-integrator.distance=far
+expect 0 "objective          48" -- \
+  "${solve[@]}" --param double-integrator.distance=2
 expect 0 "ABI version mismatch: plugin has 999" -- plugins --plugin-dir "$broken"
 expect 0 "no entry point 'trajbench_plugin_descriptor'" -- plugins --plugin-dir "$broken"
 expect 0 "solver         throwing-solver" -- plugins --plugin-dir "$broken"

@@ -68,7 +68,7 @@ int ListPlugins(const Registry& registry, bool verbose) {
 }
 
 int ListProblems(const Registry& registry) {
-  fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem",
+  fmt::print("{:<26} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem",
              "nx", "nu", "path", "horizon", "N", "reference", "source");
   for (const auto& p : registry.plugins()) {
     if (p.kind != PluginKind::kProblem) continue;
@@ -87,11 +87,11 @@ int ListProblems(const Registry& registry) {
         source = info.reference.source;
       }
       if (info.has_analytic_solution) ref += " +x*(t)";
-      fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", p.name,
+      fmt::print("{:<26} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", p.name,
                  info.nx(), info.nu(), info.num_path, horizon,
                  info.default_intervals, ref, source);
     } catch (const std::exception& e) {
-      fmt::print("{:<20} (cannot instantiate: {})\n", p.name, e.what());
+      fmt::print("{:<26} (cannot instantiate: {})\n", p.name, e.what());
     }
   }
   return 0;

@@ -282,5 +282,109 @@ TEST(ProblemReference, KinematicCar) {
   EXPECT_LT(Rel(r.objective, 0.018813), 1e-4);
 }
 
+// ------------------------------------------------------------ the library
+
+// Every problem instantiates at its defaults, states its default grid, and
+// where it has a reference, its kind, source and tolerance.
+TEST(ProblemLibrary, EveryProblemDescribesItself) {
+  for (const std::string& name : testing::ProblemNames()) {
+    auto problem = MakeProblem(name);
+    const ProblemInfo& info = problem->info();
+    EXPECT_EQ(info.Validate(), "") << name;
+    EXPECT_GT(info.default_intervals, 0) << name;
+    if (info.has_reference) {
+      EXPECT_FALSE(info.reference.source.empty()) << name;
+      EXPECT_GT(info.reference.tolerance, 0) << name;
+      EXPECT_TRUE(std::isfinite(info.reference.objective)) << name;
+    }
+  }
+}
+
+// A parameter that changes the problem drops a reference that belongs to
+// the defaults (cartpole.h), or recomputes an analytic one.
+TEST(ProblemLibrary, ParametersDropOrRecomputeTheReference) {
+  EXPECT_FALSE(
+      MakeProblem("cartpole", {{"m_pole", "0.5"}})->info().has_reference);
+  EXPECT_FALSE(
+      MakeProblem("acrobot-swingup", {{"m1", "2"}})->info().has_reference);
+  auto di = MakeProblem("double-integrator", {{"duration", "2"}});
+  EXPECT_DOUBLE_EQ(di->info().reference.objective, 1.5);
+  auto bd = MakeProblem("bryson-denham", {{"limit", "0.3"}});
+  EXPECT_DOUBLE_EQ(bd->info().reference.objective, 2.0);
+  auto mt = MakeProblem("double-integrator-mintime", {{"distance", "100"}});
+  EXPECT_DOUBLE_EQ(mt->info().reference.objective, 20.0);  // Dymos robot.
+  auto z = MakeProblem("zermelo", {{"x0", "3.66"}, {"y0", "-1.86"}});
+  ASSERT_TRUE(z->info().has_reference);
+  EXPECT_NEAR(z->info().reference.objective, 5.45786526, 5e-9);  // B&H.
+}
+
+// problems/sets/*.yaml follow the schema of problems/sets/README.md, name
+// existing problems with valid parameters, and all.yaml names them all.
+TEST(ProblemSets, FollowTheSchemaAndNameValidProblems) {
+  namespace fs = std::filesystem;
+  std::map<std::string, int> in_all;
+  int sets = 0;
+  for (const auto& entry : fs::directory_iterator(TRAJBENCH_PROBLEM_SETS_DIR)) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++sets;
+    const std::string file = entry.path().filename().string();
+    YAML::Node set = YAML::LoadFile(entry.path().string());
+    ASSERT_TRUE(set.IsMap()) << file;
+    EXPECT_EQ(set["name"].as<std::string>(), entry.path().stem().string());
+    EXPECT_FALSE(set["description"].as<std::string>().empty()) << file;
+    for (const auto& kv : set) {
+      const std::string key = kv.first.as<std::string>();
+      EXPECT_TRUE(key == "name" || key == "description" || key == "problems")
+          << file << ": unknown key " << key;
+    }
+    ASSERT_TRUE(set["problems"].IsSequence()) << file;
+    ASSERT_GT(set["problems"].size(), 0u) << file;
+    for (const auto& item : set["problems"]) {
+      for (const auto& kv : item) {
+        const std::string key = kv.first.as<std::string>();
+        EXPECT_TRUE(key == "problem" || key == "intervals" || key == "params")
+            << file << ": unknown entry key " << key;
+      }
+      const std::string name = item["problem"].as<std::string>();
+      if (item["intervals"]) {
+        EXPECT_GT(item["intervals"].as<int>(), 0) << file;
+      }
+      host::OptionList params;
+      if (item["params"]) {
+        ASSERT_TRUE(item["params"].IsMap()) << file << ": " << name;
+        for (const auto& kv : item["params"]) {
+          params.emplace_back(kv.first.as<std::string>(),
+                              kv.second.as<std::string>());
+        }
+      }
+      // Throws for an unknown problem, key or malformed value.
+      EXPECT_NO_THROW(MakeProblem(name, params)) << file << ": " << name;
+      if (entry.path().stem() == "all") ++in_all[name];
+    }
+  }
+  EXPECT_GE(sets, 4);
+  for (const std::string& name : testing::ProblemNames()) {
+    EXPECT_GT(in_all[name], 0) << "all.yaml lacks " << name;
+  }
+}
+
+// The quick set is for CI: every entry solves, in a few seconds in total.
+TEST(ProblemSets, QuickSolvesQuickly) {
+  YAML::Node set =
+      YAML::LoadFile(std::string(TRAJBENCH_PROBLEM_SETS_DIR) + "/quick.yaml");
+  double total = 0;
+  for (const auto& item : set["problems"]) {
+    const std::string name = item["problem"].as<std::string>();
+    host::RunResult r = Solve(name, item["intervals"].as<int>(), {}, 1e-8);
+    EXPECT_EQ(r.status, SolveStatus::kSolved)
+        << name << ": " << r.native_message;
+    if (!std::isnan(r.metrics.objective_gap)) {
+      EXPECT_LT(std::abs(r.metrics.objective_gap), 1e-4) << name;
+    }
+    total += r.timing.setup + r.timing.init + r.timing.solve;
+  }
+  EXPECT_LT(total, 5.0);
+}
+
 }  // namespace
 }  // namespace trajbench

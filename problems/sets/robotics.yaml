@@ -1,0 +1,24 @@
+name: robotics
+description: >-
+  Underactuated swing-ups and the lecture's robots (problems.md A1, A2, 12,
+  13, 14, 16a): the arm toss and its landing variant, the kinematic car with
+  and without a steering bound, the Dubins car.
+problems:
+  - problem: cartpole
+    intervals: 50
+  - problem: pendulum-swingup
+    intervals: 40
+  - problem: acrobot-swingup
+    intervals: 160
+  - problem: arm-toss
+    intervals: 50
+  - problem: arm-toss
+    intervals: 50
+    params: {mode: land}
+  - problem: kinematic-car
+    intervals: 50
+  - problem: kinematic-car
+    intervals: 100
+    params: {steer_limit: 0.78539816339744831}   # |s| <= pi/4
+  - problem: dubins-car
+    intervals: 40
