@@ -1,6 +1,8 @@
 add_subdirectory(transcriptions/common)
 add_subdirectory(transcriptions/hermite_simpson)
 add_subdirectory(transcriptions/direct_transcription)
+add_subdirectory(transcriptions/multiple_shooting)
+add_subdirectory(transcriptions/single_shooting)
 add_subdirectory(solvers/ipopt)
 add_subdirectory(initializers/linear)
 add_subdirectory(initializers/default)
