@@ -42,6 +42,19 @@ host::Instance<Problem> MakeProblem(const std::string& name,
       BuildRegistry().Require(PluginKind::kProblem, name), params);
 }
 
+// The problems of the library (build/lib/trajbench/plugins), without the
+// test models of tests/plugins.
+std::vector<std::string> LibraryProblems() {
+  std::vector<std::string> names;
+  const std::string dir = TRAJBENCH_PLUGIN_DIR;
+  for (const auto& p : BuildRegistry().plugins()) {
+    if (p.kind == PluginKind::kProblem && p.path.rfind(dir, 0) == 0) {
+      names.push_back(p.name);
+    }
+  }
+  return names;
+}
+
 double Rel(double value, double reference) {
   return std::abs(value - reference) / std::abs(reference);
 }
@@ -287,7 +300,7 @@ TEST(ProblemReference, KinematicCar) {
 // Every problem instantiates at its defaults, states its default grid, and
 // where it has a reference, its kind, source and tolerance.
 TEST(ProblemLibrary, EveryProblemDescribesItself) {
-  for (const std::string& name : testing::ProblemNames()) {
+  for (const std::string& name : LibraryProblems()) {
     auto problem = MakeProblem(name);
     const ProblemInfo& info = problem->info();
     EXPECT_EQ(info.Validate(), "") << name;
@@ -363,7 +376,7 @@ TEST(ProblemSets, FollowTheSchemaAndNameValidProblems) {
     }
   }
   EXPECT_GE(sets, 4);
-  for (const std::string& name : testing::ProblemNames()) {
+  for (const std::string& name : LibraryProblems()) {
     EXPECT_GT(in_all[name], 0) << "all.yaml lacks " << name;
   }
 }
