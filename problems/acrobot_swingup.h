@@ -70,7 +70,9 @@ class AcrobotSwingup {
     info.u_upper = {u_max_};
     info.x0_lower = info.x0_upper = {0, 0, 0, 0};
     info.xf_lower = info.xf_upper = {M_PI, M_PI, 0, 0};
-    info.default_intervals = 80;
+    // N = 160: at N = 80 Ipopt from the key frames reaches another local
+    // optimum (63.370); see the reference below.
+    info.default_intervals = 160;
     // The source's key frames at t = (0, 0.5, 1.5, 2.0) of T = 2.
     info.guess_times = {0.0, 0.25, 0.75, 1.0};
     info.guess_states = {0,         0,    0, 0,  //

@@ -87,8 +87,10 @@ class GoddardRocket {
       info.reference.source =
           "COPS 3.0 rocket, trapezoidal, nh = 400: h(tf) = 1.01283 "
           "(COPSBenchmark.jl test/runtests.jl; problems.md s.7)";
-      // Quoted to 6 digits (+-5e-6), and a trapezoidal value at nh = 400.
-      info.reference.tolerance = 1e-5;
+      // A trapezoidal value at nh = 400, quoted to 6 digits; the source's
+      // own test checks it at rtol 1e-4 (this project's trapezoid at
+      // nh = 400: 1.0128366; Hermite-Simpson: 1.01284 +- 3e-6).
+      info.reference.tolerance = 1e-4;
     }
     return info;
   }

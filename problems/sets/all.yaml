@@ -30,7 +30,7 @@ problems:
   - problem: pendulum-swingup
     intervals: 40
   - problem: acrobot-swingup
-    intervals: 80
+    intervals: 160
   - problem: arm-toss
     intervals: 50
   - problem: arm-toss
