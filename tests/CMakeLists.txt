@@ -47,3 +47,4 @@ add_test(NAME install_out_of_tree_plugin
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(install_out_of_tree_plugin PROPERTIES RUN_SERIAL TRUE)
 add_subdirectory(problems)
+add_subdirectory(solvers)
