@@ -72,7 +72,7 @@ int ListPlugins(const Registry& registry, bool verbose) {
 }
 
 int ListProblems(const Registry& registry) {
-  fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem",
+  fmt::print("{:<26} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", "problem",
              "nx", "nu", "path", "horizon", "N", "reference", "source");
   for (const auto& p : registry.plugins()) {
     if (p.kind != PluginKind::kProblem) continue;
@@ -91,11 +91,11 @@ int ListProblems(const Registry& registry) {
         source = info.reference.source;
       }
       if (info.has_analytic_solution) ref += " +x*(t)";
-      fmt::print("{:<20} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", p.name,
+      fmt::print("{:<26} {:>3} {:>3} {:>4} {:<16} {:>4} {:<28} {}\n", p.name,
                  info.nx(), info.nu(), info.num_path, horizon,
                  info.default_intervals, ref, source);
     } catch (const std::exception& e) {
-      fmt::print("{:<20} (cannot instantiate: {})\n", p.name, e.what());
+      fmt::print("{:<26} (cannot instantiate: {})\n", p.name, e.what());
     }
   }
   return 0;
@@ -138,6 +138,10 @@ int main(int argc, char** argv) {
       ->default_val("linear");
   solve->add_option("--option", spec.options,
                     "plugin.key=value, for any plugin of the run (repeatable)");
+  std::vector<std::string> params;
+  solve->add_option("--param", params,
+                    "problem.key=value: a parameter of the problem "
+                    "(repeatable; recorded in options.problem)");
   solve
       ->add_option("--tolerance", spec.settings.optimality_tolerance,
                    "Optimality tolerance mapped onto every solver")
@@ -191,6 +195,16 @@ int main(int argc, char** argv) {
   }
 
   if (auto code = harness.Dispatch(argc, argv)) return *code;
+  // --param is the problem-parameter spelling of --option: it must name the
+  // run's problem.
+  for (const std::string& p : params) {
+    if (p.rfind(spec.problem + ".", 0) != 0 || p.find('=') == p.npos) {
+      std::cerr << "trajbench: --param '" << p << "': expected " << spec.problem
+                << ".key=value\n";
+      return 2;
+    }
+    spec.options.push_back(p);
+  }
 
   Registry registry;
   registry.LoadAll(plugin_dirs);

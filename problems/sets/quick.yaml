@@ -1,9 +1,21 @@
-# The quick set: small problems that every method should solve in well under
-# a second each; the default suite and CI run it.
 name: quick
-description: small, fast problems with known references
+description: >-
+  Small, fast problems with analytic or well-converged references, for CI:
+  a few seconds in total with hermite-simpson and ipopt.
 problems:
   - problem: double-integrator
     intervals: 20
-  - problem: cartpole
-    intervals: 50
+  - problem: double-integrator-mintime
+    intervals: 20
+  - problem: lqr-scalar
+    intervals: 20
+  - problem: bryson-denham
+    intervals: 30
+  - problem: brachistochrone
+    intervals: 20
+  - problem: van-der-pol
+    intervals: 40
+  - problem: pendulum-swingup
+    intervals: 40
+  - problem: dubins-car
+    intervals: 40
