@@ -27,10 +27,10 @@ CREATE TABLE IF NOT EXISTS experiments (
   jobs INTEGER, shard TEXT, filter TEXT, resume INTEGER, command TEXT,
   cells INTEGER, started TEXT, ended TEXT, state TEXT);
 CREATE TABLE IF NOT EXISTS iterations (
-  run_key TEXT, iteration INTEGER, objective REAL,
+  run_key TEXT, step INTEGER, iteration INTEGER, objective REAL,
   primal_infeasibility REAL, dual_infeasibility REAL, mu REAL,
   primal_step REAL, dual_step REAL,
-  PRIMARY KEY (run_key, iteration));
+  PRIMARY KEY (run_key, step));
 CREATE TABLE IF NOT EXISTS trajectories (
   run_key TEXT PRIMARY KEY, nx INTEGER, nu INTEGER,
   t TEXT, x TEXT, u TEXT, state_names TEXT, control_names TEXT);
@@ -435,13 +435,17 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
     }
     auto h = o.result.find("history");
     if (h != o.result.end() && h->is_array()) {
+      // `step` numbers the records in order: a solver's own iteration
+      // counter may repeat (outer and inner loops, restarts).
       Statement s(db_,
-                  "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+                  "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      int step = 0;
       for (const auto& rec : *h) {
         sqlite3_reset(s.get());
         s.Bind(1, o.cell.key);
+        s.Bind(2, step++);
         for (size_t i = 0; i < 7 && i < rec.size(); ++i) {
-          s.Bind(static_cast<int>(i + 2),
+          s.Bind(static_cast<int>(i + 3),
                  rec[i].is_number() ? rec[i] : nlohmann::json(nullptr));
         }
         s.Step(db_);
