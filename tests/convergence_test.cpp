@@ -25,7 +25,7 @@ class ConvergenceOrder : public ::testing::TestWithParam<Expected> {};
 TEST_P(ConvergenceOrder, MatchesTheory) {
   const Expected& e = GetParam();
   host::RunSpec spec;
-  spec.problem = "test-lqr-scalar";
+  spec.problem = "lqr-scalar";
   spec.transcription = e.transcription;
   spec.solver = "ipopt";
   if (!e.option.empty()) spec.options.push_back(e.option);

@@ -19,13 +19,15 @@ host::RunResult Solve(const std::string& problem,
   return host::RunOne(testing::BuildRegistry(), spec);
 }
 
+const char* const kPsopt = "brachistochrone.version=psopt";
+
 // Brachistochrone (PSOPT data, problems.md section 4): t_f* = 0.824759143157.
 // The optimum is smooth, so Hermite-Simpson's t_f error falls as h^4: it
 // drops by at least 10x (2^4 = 16 in the limit) from N = 10 to N = 20.
 TEST(FreeFinalTime, HermiteSimpsonBrachistochroneConvergesToTheCycloid) {
   const double tf_star = 0.824759143157;
-  host::RunResult coarse = Solve("test-brachistochrone", "hermite-simpson", 10);
-  host::RunResult fine = Solve("test-brachistochrone", "hermite-simpson", 20);
+  host::RunResult coarse = Solve("brachistochrone", "hermite-simpson", 10, {kPsopt});
+  host::RunResult fine = Solve("brachistochrone", "hermite-simpson", 20, {kPsopt});
   ASSERT_EQ(coarse.status, SolveStatus::kSolved) << coarse.native_message;
   ASSERT_EQ(fine.status, SolveStatus::kSolved) << fine.native_message;
   const double e1 = std::abs(coarse.objective - tf_star);
@@ -39,8 +41,8 @@ TEST(FreeFinalTime, HermiteSimpsonBrachistochroneConvergesToTheCycloid) {
 
 // The trapezoid's t_f error is O(h^2): at N = 40 within 1e-3 of the cycloid.
 TEST(FreeFinalTime, TrapezoidBrachistochrone) {
-  host::RunResult r = Solve("test-brachistochrone", "direct-transcription", 40,
-                            {"direct-transcription.rule=trapezoid"});
+  host::RunResult r = Solve("brachistochrone", "direct-transcription", 40,
+                            {kPsopt, "direct-transcription.rule=trapezoid"});
   ASSERT_EQ(r.status, SolveStatus::kSolved) << r.native_message;
   EXPECT_NEAR(r.objective, 0.824759143157, 1e-3);
   EXPECT_TRUE(r.metrics.feasible);

@@ -5,7 +5,4 @@
 
 TRAJBENCH_PLUGIN(
     trajbench::OcpProblem<trajbench::testing::KitchenSink<true>>,
-    trajbench::OcpProblem<trajbench::testing::KitchenSink<false>>,
-    trajbench::OcpProblem<trajbench::testing::MinTimeDoubleIntegrator>,
-    trajbench::OcpProblem<trajbench::testing::Brachistochrone>,
-    trajbench::OcpProblem<trajbench::testing::LqrScalar>);
+    trajbench::OcpProblem<trajbench::testing::KitchenSink<false>>);
