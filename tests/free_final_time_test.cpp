@@ -26,8 +26,10 @@ const char* const kPsopt = "brachistochrone.version=psopt";
 // drops by at least 10x (2^4 = 16 in the limit) from N = 10 to N = 20.
 TEST(FreeFinalTime, HermiteSimpsonBrachistochroneConvergesToTheCycloid) {
   const double tf_star = 0.824759143157;
-  host::RunResult coarse = Solve("brachistochrone", "hermite-simpson", 10, {kPsopt});
-  host::RunResult fine = Solve("brachistochrone", "hermite-simpson", 20, {kPsopt});
+  host::RunResult coarse =
+      Solve("brachistochrone", "hermite-simpson", 10, {kPsopt});
+  host::RunResult fine =
+      Solve("brachistochrone", "hermite-simpson", 20, {kPsopt});
   ASSERT_EQ(coarse.status, SolveStatus::kSolved) << coarse.native_message;
   ASSERT_EQ(fine.status, SolveStatus::kSolved) << fine.native_message;
   const double e1 = std::abs(coarse.objective - tf_star);

@@ -67,4 +67,3 @@ struct KitchenSink {
 }  // namespace trajbench::testing
 
 #endif  // TRAJBENCH_TESTS_TEST_MODELS_H_
-

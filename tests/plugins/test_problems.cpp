@@ -3,6 +3,5 @@
 #include "../test_models.h"
 #include "trajbench/plugin.h"
 
-TRAJBENCH_PLUGIN(
-    trajbench::OcpProblem<trajbench::testing::KitchenSink<true>>,
-    trajbench::OcpProblem<trajbench::testing::KitchenSink<false>>);
+TRAJBENCH_PLUGIN(trajbench::OcpProblem<trajbench::testing::KitchenSink<true>>,
+                 trajbench::OcpProblem<trajbench::testing::KitchenSink<false>>);

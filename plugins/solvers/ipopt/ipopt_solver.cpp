@@ -10,6 +10,8 @@
 // SolveResult::settings, so the run records exactly what Ipopt ran with
 // beyond its built-in defaults.
 #include <IpoptConfig.h>
+// MUMPS_VERSION: the headers of the MUMPS that Debian builds Ipopt with.
+#include <dmumps_c.h>
 
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptCalculatedQuantities.hpp>
@@ -274,7 +276,8 @@ class IpoptSolver final : public SolverBase {
     PluginMeta m;
     m.name = "ipopt";
     m.version = "1.0";
-    m.backend_version = std::string("Ipopt ") + IPOPT_VERSION + ", MUMPS";
+    m.backend_version =
+        std::string("Ipopt ") + IPOPT_VERSION + ", MUMPS " + MUMPS_VERSION;
     m.description =
         "interior-point NLP solver (COIN-OR Ipopt), sparse, exact or "
         "limited-memory Hessian";
