@@ -55,6 +55,9 @@ expect 0 "no entry point 'trajbench_plugin_descriptor'" -- plugins --plugin-dir 
 expect 0 "solver         throwing-solver" -- plugins --plugin-dir "$broken"
 expect 1 "deliberate failure in the constructor" -- \
   solve --plugin-dir "$broken" --problem cartpole --transcription hermite-simpson --solver throwing-solver
+expect 0 "N = 3" -- "${solve[@]}" --grid 0,0.2,0.5,1
+expect 2 "grid: knot times must be strictly increasing (at knot 2)" -- \
+  "${solve[@]}" --grid 0,0.5,0.4,1
 expect 0 "Solve_Succeeded" -- "${solve[@]}" --option double-integrator.distance=2 --option ipopt.mu_strategy=adaptive
 
 # One JSON object with the metric names of design.md section 5.

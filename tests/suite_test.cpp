@@ -142,6 +142,50 @@ TEST(SuiteTest, ErrorsNameFileLineAndKey) {
   unlink(path.c_str());
 }
 
+TEST(SuiteTest, ExplicitKnotGridsAreCellsOfTheirOwn) {
+  Suite s = Load(R"(
+problems: [double-integrator]
+transcriptions: [hermite-simpson]
+solvers: [ipopt]
+grids: [3, [0, 0.2, 0.5, 1]]
+)");
+  ASSERT_EQ(s.cells.size(), 2u);
+  EXPECT_TRUE(s.cells[0].knots.empty());
+  EXPECT_EQ(s.cells[0].intervals, 3);
+  EXPECT_EQ(s.cells[1].knots, (std::vector<double>{0, 0.2, 0.5, 1}));
+  EXPECT_EQ(s.cells[1].intervals, 3);
+  EXPECT_NE(s.cells[0].key, s.cells[1].key);
+  EXPECT_EQ(s.cells[1].ToRunSpec().knots, s.cells[1].knots);
+  // The worker's copy of the cell keeps the knots.
+  EXPECT_EQ(Cell::FromJson(s.cells[1].ToJson()).knots, s.cells[1].knots);
+  // And the run uses them: Hermite-Simpson is exact on the double
+  // integrator on any grid.
+  RunResult r = RunOne(testing::BuildRegistry(), s.cells[1].ToRunSpec());
+  ASSERT_EQ(r.status, SolveStatus::kSolved);
+  EXPECT_NEAR(r.objective, 12.0, 1e-8);
+  ASSERT_EQ(r.trajectory.num_knots(), 4);
+  EXPECT_DOUBLE_EQ(r.trajectory.t[1], 0.2);
+  EXPECT_DOUBLE_EQ(r.trajectory.t[2], 0.5);
+}
+
+TEST(SuiteTest, InvalidKnotsNameFileLineAndKey) {
+  std::string path = WriteTemp(
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n"
+      "grids: [[0, 0.5, 0.4, 1]]\n");
+  try {
+    LoadSuite(path, testing::BuildRegistry(), {});
+    FAIL() << "no error";
+  } catch (const SuiteError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path + ":4:"), std::string::npos) << what;
+    EXPECT_NE(what.find("key 'grids'"), std::string::npos) << what;
+    EXPECT_NE(what.find("strictly increasing"), std::string::npos) << what;
+  }
+  unlink(path.c_str());
+}
+
 TEST(ProfileTest, RatiosToTheBestMethodPerInstance) {
   const double inf = std::numeric_limits<double>::infinity();
   // Instance p1: a = 1, b = 2. p2: a = 3, b = 3. p3: a fails, b = 5.

@@ -134,6 +134,11 @@ int main(int argc, char** argv) {
       ->add_option("--intervals", spec.intervals,
                    "Number of mesh intervals N (default: the problem's)")
       ->check(CLI::PositiveNumber);
+  solve
+      ->add_option("--grid", spec.knots,
+                   "Explicit normalized knots 0,...,1 (instead of --intervals)")
+      ->delimiter(',')
+      ->excludes("--intervals");
   solve->add_option("--init", spec.initializer, "Initializer name")
       ->default_val("linear");
   solve->add_option("--option", spec.options,

@@ -102,10 +102,17 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// N, and the explicit knots when the grid is not uniform.
+std::string GridLabel(const nlohmann::json& r) {
+  const std::string knots = r.contains("knots") ? Str(r["knots"]) : "";
+  if (knots.empty()) return Str(r["intervals"]);
+  return Str(r["intervals"]) + " " + knots;
+}
+
 std::string Instance(const nlohmann::json& r) {
   return fmt::format("{}|{}|N={}|seed={}|rep={}", Str(r["problem_label"]),
-                     Str(r["problem_params"]), Str(r["intervals"]),
-                     Str(r["seed"]), Str(r["repetition"]));
+                     Str(r["problem_params"]), GridLabel(r), Str(r["seed"]),
+                     Str(r["repetition"]));
 }
 
 struct Data {
@@ -122,7 +129,7 @@ std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
   std::string status = Str(r["status"]);
   if (!Str(r["status_flag"]).empty()) status += " (!)";
   std::vector<std::string> row = {
-      Str(r["intervals"]),
+      GridLabel(r),
       Str(r["method"]),
       status,
       std::isnan(Num(r["objective"]))
@@ -234,8 +241,9 @@ std::vector<Table> Tables(const Data& d) {
       "Summary per method (success: solved or acceptable and feasible; time: "
       "shifted geometric mean, shift {} s, failures at the time limit)",
       kTimeShift);
-  s.header = {"method",       "runs",         "successes", "success rate",
-              "time sgm [s]", "median abs(gap)", "skipped"};
+  s.header = {"method",       "runs",         "successes",
+              "success rate", "time sgm [s]", "median abs(gap)",
+              "skipped"};
   for (const auto& m : d.summary) {
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),

@@ -175,12 +175,24 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
                          {"path", role.rec->path}});
   }
 
+  if (!spec.knots.empty()) {
+    Grid g{spec.knots};
+    std::string bad = g.Validate();
+    if (!bad.empty()) throw UsageError("grid: " + bad);
+  }
+
   auto setup_start = Clock::now();
   try {
     auto problem = Registry::Create<Problem>(problem_rec, roles[0].overrides);
     const ProblemInfo& info = problem->info();
-    r.intervals = spec.intervals > 0 ? spec.intervals : info.default_intervals;
-    Grid grid = Grid::Uniform(r.intervals);
+    Grid grid;
+    if (!spec.knots.empty()) {
+      grid.tau = spec.knots;
+    } else {
+      grid = Grid::Uniform(spec.intervals > 0 ? spec.intervals
+                                              : info.default_intervals);
+    }
+    r.intervals = grid.intervals();
 
     // Capabilities: an unsupported cell is skipped with the reason.
     auto skip = [&](const std::string& why) {
@@ -283,6 +295,8 @@ nlohmann::json ToJson(const RunResult& r) {
   j["solver"] = r.spec.solver;
   j["initializer"] = r.spec.initializer;
   j["intervals"] = r.intervals;
+  j["knots"] = r.spec.knots.empty() ? nlohmann::json("uniform")
+                                    : nlohmann::json(r.spec.knots);
   j["status"] = SolveStatusName(r.status);
   j["native_status"] = r.native_code;
   j["native_message"] = r.native_message;

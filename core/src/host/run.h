@@ -22,6 +22,9 @@ struct RunSpec {
   std::string solver;
   std::string initializer = "linear";
   int intervals = 0;  // 0: the problem's default.
+  // Explicit normalized knots tau_0 = 0 < ... < tau_N = 1; when given they
+  // are the grid (and N = knots.size() - 1), otherwise the grid is uniform.
+  std::vector<double> knots;
   // "plugin.key=value" overrides, as given on the command line.
   std::vector<std::string> options;
   SolveSettings settings;

@@ -180,6 +180,10 @@ const std::vector<ColumnDef>& ColumnDefs() {
          [](const Cell& c) { return OptionsJson(c.initializer.options); });
     cell("method", "TEXT", [](const Cell& c) { return c.Method(); });
     cell("intervals", "INTEGER", [](const Cell& c) { return c.intervals; });
+    cell("knots", "TEXT", [](const Cell& c) {
+      return c.knots.empty() ? nlohmann::json(nullptr)
+                             : nlohmann::json(nlohmann::json(c.knots).dump());
+    });
     cell("seed", "INTEGER", [](const Cell& c) { return c.seed; });
     cell("repetition", "INTEGER", [](const Cell& c) { return c.repetition; });
     cell("optimality_tolerance", "REAL",

@@ -1,6 +1,7 @@
 #include "host/suite.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fnmatch.h>
 #include <yaml-cpp/yaml.h>
 
@@ -12,6 +13,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+
+#include "trajbench/transcription.h"
 
 namespace trajbench::host {
 namespace {
@@ -209,6 +212,7 @@ RunSpec Cell::ToRunSpec() const {
   spec.solver = solver.name;
   spec.initializer = initializer.name;
   spec.intervals = intervals;
+  spec.knots = knots;
   for (const PluginChoice* c :
        {&problem, &transcription, &solver, &initializer}) {
     for (const auto& [k, v] : c->options) {
@@ -228,6 +232,7 @@ nlohmann::json Cell::ToJson() const {
           {"solver", ChoiceJson(solver)},
           {"initializer", ChoiceJson(initializer)},
           {"intervals", intervals},
+          {"knots", knots},
           {"seed", seed},
           {"repetition", repetition},
           {"optimality_tolerance", settings.optimality_tolerance},
@@ -251,6 +256,7 @@ Cell Cell::FromJson(const nlohmann::json& j) {
   c.solver = ChoiceFromJson(j.at("solver"));
   c.initializer = ChoiceFromJson(j.at("initializer"));
   c.intervals = j.at("intervals").get<int>();
+  if (j.contains("knots")) c.knots = j.at("knots").get<std::vector<double>>();
   c.seed = j.at("seed").get<int>();
   c.repetition = j.at("repetition").get<int>();
   c.settings.optimality_tolerance = j.at("optimality_tolerance").get<double>();
@@ -280,6 +286,8 @@ std::string RunKey(const Cell& c) {
       c.settings.optimality_tolerance, c.settings.feasibility_tolerance,
       c.settings.max_iterations, c.settings.max_wall_time,
       c.metric_feasibility_tolerance, c.time_limit, c.memory_limit_mb);
+  // Uniform grids keep the keys they always had.
+  if (!c.knots.empty()) s += fmt::format("|knots={}", fmt::join(c.knots, ","));
   return Fnv1aHex(s);
 }
 
@@ -495,8 +503,32 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
     initializers.push_back({"linear", "linear", {}});
   }
 
+  // grids: a list whose entries are N (a uniform grid) or explicit
+  // normalized knots [0, ..., 1].
   std::vector<int> grids;
-  if (root["grids"]) grids = r.IntList(root["grids"], "grids", 1);
+  std::vector<std::vector<double>> knot_grids;
+  if (root["grids"]) {
+    const YAML::Node& g = root["grids"];
+    if (g.IsSequence()) {
+      for (const auto& e : g) {
+        if (e.IsSequence()) {
+          Grid grid;
+          for (const auto& k : e) grid.tau.push_back(r.Double(k, "grids"));
+          std::string bad = grid.Validate();
+          if (!bad.empty()) r.Fail(e.Mark(), "grids", "knots: " + bad);
+          knot_grids.push_back(grid.tau);
+          grids.push_back(grid.intervals());
+        } else {
+          grids.push_back(r.Int(e, "grids", 1));
+          knot_grids.emplace_back();
+        }
+      }
+      if (grids.empty()) r.Fail(g.Mark(), "grids", "empty list (empty matrix)");
+    } else {
+      grids.push_back(r.Int(g, "grids", 1));
+      knot_grids.emplace_back();
+    }
+  }
   std::vector<int> seeds = {0};
   if (root["seeds"]) seeds = r.IntList(root["seeds"], "seeds", 0);
   int repetitions = 1;
@@ -606,13 +638,17 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                           : !p.intervals.empty()
                               ? p.intervals
                               : std::vector<int>{f.default_intervals};
+    // The explicit knots of each entry of ns (empty: uniform).
+    std::vector<std::vector<double>> ks(ns.size());
+    if (!p.inline_intervals && !grids.empty()) ks = knot_grids;
     for (const PluginChoice& t : transcriptions) {
       for (const PluginChoice& s : solvers) {
         std::string gap = CapabilityGap(
             f.info, *registry.Find(PluginKind::kTranscription, t.name),
             *registry.Find(PluginKind::kSolver, s.name));
         for (const PluginChoice& in : initializers) {
-          for (int n : ns) {
+          for (size_t gi = 0; gi < ns.size(); ++gi) {
+            const int n = ns[gi];
             for (int seed : seeds) {
               for (int rep = 0; rep < repetitions; ++rep) {
                 Cell c = proto;
@@ -622,6 +658,7 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                 c.solver = s;
                 c.initializer = in;
                 c.intervals = n;
+                c.knots = ks[gi];
                 c.seed = seed;
                 c.repetition = rep;
                 c.skip_reason = gap;

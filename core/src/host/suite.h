@@ -16,7 +16,8 @@
 //     - ipopt
 //     - {name: ipopt, label: ipopt-adaptive, options: {mu_strategy: adaptive}}
 //   initializers: [linear]            # optional, default [linear]
-//   grids: [10, 20, 40]               # optional N list (see Grid below)
+//   grids: [10, 20, [0, 0.1, 0.5, 1]]  # optional: N (uniform) or explicit
+//                                     #   normalized knots (see Grid below)
 //   seeds: [0, 1]                     # optional, default [0]
 //   repetitions: 1                    # optional, default 1
 //   exclude:                          # optional: cells matching every field
@@ -62,6 +63,9 @@ struct Cell {
   PluginChoice solver;
   PluginChoice initializer;
   int intervals = 0;  // Resolved: never 0.
+  // Explicit normalized knots (then intervals = knots.size() - 1), or empty
+  // for a uniform grid of `intervals`.
+  std::vector<double> knots;
   int seed = 0;
   int repetition = 0;  // 0-based.
   SolveSettings settings;
