@@ -238,6 +238,17 @@ bool Deadline::Passed() const {
 
 std::vector<OptionSpec> Options::Specs(int default_max_inner_iterations) {
   return {
+      // The line search of both solvers (Nocedal and Wright, 3.1).
+      {"armijo_c1",
+       OptionType::kDouble,
+       "1e-4",
+       "c1 of the sufficient-decrease condition (N&W 3.4)",
+       {}},
+      {"backtracking_factor",
+       OptionType::kDouble,
+       "0.5",
+       "the trial step is multiplied by this until it decreases enough",
+       {}},
       {"max_inner_iterations",
        OptionType::kInt,
        std::to_string(default_max_inner_iterations),

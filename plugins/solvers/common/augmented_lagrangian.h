@@ -168,8 +168,8 @@ class InnerSolver {
                                const Deadline& deadline) = 0;
 };
 
-// The outer loop's options, shared by both plugins (the default of
-// max_inner_iterations differs).
+// The outer loop's and the line search's options, shared by both plugins
+// (the default of max_inner_iterations differs).
 struct Options {
   int max_inner_iterations = 1000;
   double initial_penalty = 10.0;

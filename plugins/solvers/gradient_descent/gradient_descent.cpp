@@ -118,17 +118,6 @@ class GradientDescent final : public SolverBase {
     m.capabilities =
         kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
     m.options = al::Options::Specs(100000);
-    m.options.push_back({"armijo_c1",
-                         OptionType::kDouble,
-                         "1e-4",
-                         "c1 of the sufficient-decrease condition (N&W 3.4)",
-                         {}});
-    m.options.push_back({"backtracking_factor",
-                         OptionType::kDouble,
-                         "0.5",
-                         "the step is multiplied by this until it decreases "
-                         "enough",
-                         {}});
     m.options.push_back({"initial_step",
                          OptionType::kDouble,
                          "1",

@@ -180,17 +180,6 @@ class Newton final : public SolverBase {
                          "exact: the Lagrangian's Hessian plus rho J^T J; "
                          "gauss-newton: without the constraints' curvature",
                          {"exact", "gauss-newton"}});
-    m.options.push_back({"armijo_c1",
-                         OptionType::kDouble,
-                         "1e-4",
-                         "c1 of the sufficient-decrease condition (N&W 3.4)",
-                         {}});
-    m.options.push_back({"backtracking_factor",
-                         OptionType::kDouble,
-                         "0.5",
-                         "the step (from 1) is multiplied by this until it "
-                         "decreases enough",
-                         {}});
     m.options.push_back({"regularization_initial",
                          OptionType::kDouble,
                          "1e-4",
