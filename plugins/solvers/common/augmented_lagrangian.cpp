@@ -299,6 +299,13 @@ Options Options::From(const trajbench::Options& o) {
   if (!(a.max_penalty >= a.initial_penalty)) {
     throw OptionError("max_penalty must be at least initial_penalty");
   }
+  // The shared line search's options (a solver may narrow them further).
+  const double c1 = o.GetDouble("armijo_c1");
+  const double beta = o.GetDouble("backtracking_factor");
+  if (!(c1 > 0 && c1 < 1)) throw OptionError("armijo_c1 must be in (0, 1)");
+  if (!(beta > 0 && beta < 1)) {
+    throw OptionError("backtracking_factor must be in (0, 1)");
+  }
   return a;
 }
 

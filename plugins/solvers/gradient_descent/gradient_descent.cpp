@@ -142,12 +142,6 @@ class GradientDescent final : public SolverBase {
 
   explicit GradientDescent(const Options& options)
       : options_(options), al_(al::Options::From(options)) {
-    const double c1 = options.GetDouble("armijo_c1");
-    const double beta = options.GetDouble("backtracking_factor");
-    if (!(c1 > 0 && c1 < 1)) throw OptionError("armijo_c1 must be in (0, 1)");
-    if (!(beta > 0 && beta < 1)) {
-      throw OptionError("backtracking_factor must be in (0, 1)");
-    }
     if (!(options.GetDouble("initial_step") > 0)) {
       throw OptionError("initial_step must be positive");
     }

@@ -191,13 +191,10 @@ class Newton final : public SolverBase {
 
   explicit Newton(const Options& options)
       : options_(options), al_(al::Options::From(options)) {
-    const double c1 = options.GetDouble("armijo_c1");
-    const double beta = options.GetDouble("backtracking_factor");
-    if (!(c1 > 0 && c1 < 0.5)) {
+    // Newton steps need c1 < 1/2 to accept the unit step near a minimizer
+    // (Nocedal and Wright, theorem 3.6); the shared checks are in From().
+    if (!(options.GetDouble("armijo_c1") < 0.5)) {
       throw OptionError("armijo_c1 must be in (0, 0.5) for Newton steps");
-    }
-    if (!(beta > 0 && beta < 1)) {
-      throw OptionError("backtracking_factor must be in (0, 1)");
     }
     if (!(options.GetDouble("regularization_initial") > 0)) {
       throw OptionError("regularization_initial must be positive");
