@@ -12,6 +12,7 @@
 #include "goddard_rocket.h"
 #include "kinematic_car.h"
 #include "lqr_scalar.h"
+#include "marionette.h"
 #include "pendulum_swingup.h"
 #include "trajbench/plugin.h"
 #include "van_der_pol.h"
@@ -28,5 +29,5 @@ TRAJBENCH_PLUGIN(
     trajbench::OcpProblem<p::GoddardRocket>, trajbench::OcpProblem<p::Cartpole>,
     trajbench::OcpProblem<p::PendulumSwingup>,
     trajbench::OcpProblem<p::AcrobotSwingup>, trajbench::OcpProblem<p::ArmToss>,
-    trajbench::OcpProblem<p::KinematicCar>,
-    trajbench::OcpProblem<p::DubinsCar>);
+    trajbench::OcpProblem<p::KinematicCar>, trajbench::OcpProblem<p::DubinsCar>,
+    trajbench::OcpProblem<p::Marionette<10>>);

@@ -198,7 +198,17 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // relative in the differences of O(1e4) entries. Implicit multiple shooting
 // on the acrobot: at random states the Newton solve of a step fails, or
 // converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1).
+// against exact values of order 1). The marionette (branch mari), whose
+// fastest spring mode has omega_max = 2 sqrt(k / m) = 200 rad/s, on this
+// 6-interval grid of T = 2 s (steps 0.06..0.5 s, h omega_max = 12..100):
+// multiple shooting with RK4 is far outside RK4's stability interval
+// (h omega <= 2.8), each segment amplifies the rounding of its stages by
+// (h omega)^4 / 24 and the differences of O(1e4) entries carry errors of
+// 1e-6..4e-6 relative, as for the Goddard rocket; with implicit midpoint,
+// and single shooting with backward Euler, Newton's method from the
+// explicit guess k = f(x) (off by a factor h omega) fails to converge, or
+// converges to another root, at the random states or their perturbations.
+
 std::string KnownUnusableDifferences(const Case& c) {
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
@@ -209,6 +219,16 @@ std::string KnownUnusableDifferences(const Case& c) {
   if (t == "multiple-shooting" && p == "goddard-rocket" &&
       integrator == "rk4") {
     return "rounding error of the stiff drag through RK4";
+  }
+  if (p == "marionette") {
+    if (t == "multiple-shooting" && integrator == "rk4") {
+      return "rounding error of RK4 far outside its stability interval";
+    }
+    if ((t == "multiple-shooting" && integrator == "implicit-midpoint") ||
+        (t == "single-shooting" && integrator == "euler-backward")) {
+      return "Newton solves of implicit steps at h omega_max = 12..100 fail "
+             "or jump at random states";
+    }
   }
   if (t == "multiple-shooting" && p == "acrobot-swingup" &&
       (integrator == "euler-backward" || integrator == "implicit-midpoint")) {

@@ -1,7 +1,7 @@
 # Every problem of the library against its reference (problems.md), through
 # the harness (host::RunOne), and the problem sets in problems/sets/.
 find_package(yaml-cpp REQUIRED)
-add_executable(trajbench_problems_tests problems_test.cpp)
+add_executable(trajbench_problems_tests problems_test.cpp marionette_test.cpp)
 target_include_directories(trajbench_problems_tests PRIVATE
   ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(trajbench_problems_tests PRIVATE trajbench_host

@@ -1,11 +1,26 @@
 // Central-difference checks of the exact derivatives that problems and NLPs
 // provide. Tests run them for every problem and every transcription.
 //
-// Error measure, per entry: |exact - fd| / max(1, |fd|), with the central
-// difference  fd = (F(z + h e_j) - F(z - h e_j)) / (2 h),  h = step *
-// max(1, |z_j|). Its truncation error is O(h^2) and its rounding error
-// O(eps / h), so with the default step 1e-6 a correct derivative agrees to
-// about 1e-8 relative for well-scaled functions.
+// Error measure, per entry (i, j): |exact - fd| / s_ij with the central
+// difference  fd = (F_i(z + h e_j) - F_i(z - h e_j)) / (2 h),  h = step *
+// max(1, |z_j|), and the scale
+//
+//   s_ij = max(1, |exact|, |fd|, sqrt(eps) |F_i| / h),
+//
+// |F_i| the larger of |F_i(z +- h e_j)| (for the Hessians, which are
+// checked against differences of sums of gradient terms, the sum of the
+// terms' absolute values: a sum that cancels carries the rounding of its
+// terms). The difference's truncation error
+// is O(h^2) and its rounding error about eps |F_i| / h: a function of size
+// 1e4 (the marionette's accelerations k/m * metres) leaves 2e-6 absolute
+// in every difference at h = 1e-6, whatever the size of the derivative.
+// The last term of s_ij puts that rounding at sqrt(eps) = 1.5e-8 on the
+// measure, for any size of F; for |F_i| <= h / sqrt(eps) (67 at the
+// default step) it is inactive and the measure is relative to max(1, |fd|).
+// So a tolerance tol detects an error of more than tol / sqrt(eps) (67 at
+// 1e-6) times the difference's own rounding error, and no less: with the
+// default step 1e-6, a correct derivative of a well-scaled function agrees
+// to about 1e-8.
 #ifndef TRAJBENCH_DERIVATIVE_CHECK_H_
 #define TRAJBENCH_DERIVATIVE_CHECK_H_
 

@@ -22,11 +22,28 @@
 //       const Vec<S, kStates>& x, const Vec<S, kControls>& u) const;
 //   // Optional:
 //   bool AnalyticSolution(double t, double* x, double* u) const;
+//   // Optional, for large models whose functions are sums of terms that
+//   // each depend on a few entries (a spring force on 4 coordinates):
+//   template <class H> void PointHessian(H& h, const double* mu, double w,
+//       const double* nu) const;  // Of mu^T f + w L + nu^T c in z.
+//   template <class H> void TerminalHessian(H& h, double w) const;
+//       // Of w Phi in (x_f, t_f).
 //
 // with Vec<S, n> = Eigen::Matrix<S, n, 1>. Write the math with unqualified
 // sin, cos, exp, sqrt, tanh, atan2 (found by ADL for the AD types; add
 // `using std::sin;` etc.). Avoid pow() and abs() on the scalar: Eigen's
 // nested AutoDiffScalar lacks them; write x * x, or use smooth forms.
+//
+// The Hessian hooks replace the dense nested AD, whose cost and stack grow
+// as nz^2 per operation (Vec<AD2, 45> alone is 760 KB): h.z(j) is entry j
+// of the point (z = (x, u, t), or (x_f, t_f)), and
+//   h.Add(std::array<int, n>{j_1, ..., j_n}, term)
+// adds the Hessian of term(y), a generic lambda of y = (z_{j_1}, ...,
+// z_{j_n}) (distinct indices), by nested AD of size n; it must return
+// ScalarOf<decltype(y)> (an Eigen expression returned as `auto` refers to
+// the lambda's temporaries). Terms that are linear in z need not be added. The
+// derivative checks compare the result with differences of the AD gradients, as
+// for every problem.
 //
 // Every non-finite result is an evaluation error, with a message that names
 // the function, the problem and the time.
@@ -34,8 +51,11 @@
 #define TRAJBENCH_PROBLEM_MODEL_H_
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
 
 #include "trajbench/options.h"
@@ -46,6 +66,10 @@ namespace trajbench {
 
 template <class S, int n>
 using Vec = Eigen::Matrix<S, n, 1>;
+
+// The scalar type of a vector type (of a generic lambda's argument).
+template <class V>
+using ScalarOf = typename std::decay_t<V>::Scalar;
 
 namespace internal {
 // The calling thread's last evaluation error of problems in this library.
@@ -59,7 +83,63 @@ constexpr int PathCount() {
     return 0;
   }
 }
+
+// Second-order seed of n variables: value (v_j, e_j), first derivatives
+// (e_j, 0).
+template <int n, class Value>
+auto Seed2(Value value) {
+  using Inner = Eigen::AutoDiffScalar<Eigen::Matrix<double, n, 1>>;
+  using Outer = Eigen::AutoDiffScalar<Eigen::Matrix<Inner, n, 1>>;
+  Eigen::Matrix<Outer, n, 1> z;
+  for (int j = 0; j < n; ++j) {
+    z(j).value() = Inner(value(j), n, j);
+    z(j).derivatives().resize(n);
+    for (int k = 0; k < n; ++k) {
+      z(j).derivatives()(k) =
+          Inner(j == k ? 1.0 : 0.0, Eigen::Matrix<double, n, 1>::Zero());
+    }
+  }
+  return z;
+}
+
+// d2 s / dy_k dy_j of a nested AD result s, as out(k, j).
+template <int n, class Outer, class Out>
+void Unpack2(const Outer& s, Out&& out) {
+  for (int k = 0; k < n; ++k) {
+    const auto& dk = s.derivatives()(k).derivatives();
+    for (int j = 0; j < n; ++j) {
+      // A term that does not depend on z leaves an empty derivative.
+      out(k, j, dk.size() == n ? dk(j) : 0.0);
+    }
+  }
+}
 }  // namespace internal
+
+// The accumulator of the Hessian hooks (see above): a dense, column-major
+// size x size Hessian at the point z, assembled from small terms.
+template <int size>
+class HessianTerms {
+ public:
+  // Zeroes hess (size * size).
+  HessianTerms(const double* z, double* hess) : z_(z), hess_(hess) {
+    std::fill(hess, hess + size * size, 0.0);
+  }
+  double z(int j) const { return z_[j]; }
+
+  template <std::size_t n, class Term>
+  void Add(const std::array<int, n>& index, Term&& term) {
+    constexpr int m = static_cast<int>(n);
+    auto y = internal::Seed2<m>([&](int j) { return z_[index[j]]; });
+    const ScalarOf<decltype(y)> s = term(y);
+    internal::Unpack2<m>(s, [&](int k, int j, double v) {
+      hess_[index[k] * size + index[j]] += v;
+    });
+  }
+
+ private:
+  const double* z_;
+  double* hess_;
+};
 
 template <class Model>
 class OcpProblem final : public Problem {
@@ -192,26 +272,38 @@ class OcpProblem final : public Problem {
     return Guard(
         "point Hessian", t,
         [&] {
-          Vec<AD2, kNz> z = Seed2<kNz>([&](int j) {
-            return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-          });
-          Vec<AD2, kNx> xs = z.template head<kNx>();
-          Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
-          const AD2& ts = z(kNz - 1);
-          AD2 s = AD2(0.0);
-          Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
-          for (int r = 0; r < kNx; ++r) {
-            if (mu[r] != 0.0) s += mu[r] * f(r);
-          }
-          if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
-          if constexpr (kNc > 0) {
-            if (nu == nullptr) return Unpack<kNz>(s, hess);
-            Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
-            for (int r = 0; r < kNc; ++r) {
-              if (nu[r] != 0.0) s += nu[r] * c(r);
+          if constexpr (requires(const Model& m, HessianTerms<kNz>& h,
+                                 const double* p) {
+                          m.PointHessian(h, p, 0.0, p);
+                        }) {
+            double z[kNz];
+            for (int j = 0; j < kNz; ++j) {
+              z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
             }
+            HessianTerms<kNz> h(z, hess);
+            model_.PointHessian(h, mu, w, nu);
+          } else {
+            Vec<AD2, kNz> z = internal::Seed2<kNz>([&](int j) {
+              return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
+            });
+            Vec<AD2, kNx> xs = z.template head<kNx>();
+            Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
+            const AD2& ts = z(kNz - 1);
+            AD2 s = AD2(0.0);
+            Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
+            for (int r = 0; r < kNx; ++r) {
+              if (mu[r] != 0.0) s += mu[r] * f(r);
+            }
+            if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
+            if constexpr (kNc > 0) {
+              if (nu == nullptr) return Unpack<kNz>(s, hess);
+              Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
+              for (int r = 0; r < kNc; ++r) {
+                if (nu[r] != 0.0) s += nu[r] * c(r);
+              }
+            }
+            Unpack<kNz>(s, hess);
           }
-          Unpack<kNz>(s, hess);
         },
         hess, kNz * kNz, nullptr, 0);
   }
@@ -222,13 +314,23 @@ class OcpProblem final : public Problem {
     return Guard(
         "terminal Hessian", tf,
         [&] {
-          using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
-          using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
-          Vec<Outer, kNt> z =
-              Seed2<kNt>([&](int j) { return j < kNx ? xf[j] : tf; });
-          Outer phi = w * model_.TerminalCost(
-                              z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
-          Unpack<kNt>(phi, hess);
+          if constexpr (requires(const Model& m, HessianTerms<kNt>& h) {
+                          m.TerminalHessian(h, 0.0);
+                        }) {
+            double z[kNt];
+            for (int j = 0; j < kNt; ++j) z[j] = j < kNx ? xf[j] : tf;
+            HessianTerms<kNt> h(z, hess);
+            model_.TerminalHessian(h, w);
+          } else {
+            using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
+            using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
+            Vec<Outer, kNt> z = internal::Seed2<kNt>(
+                [&](int j) { return j < kNx ? xf[j] : tf; });
+            Outer phi =
+                w * model_.TerminalCost(
+                        z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
+            Unpack<kNt>(phi, hess);
+          }
         },
         hess, kNt * kNt, nullptr, 0);
   }
@@ -278,32 +380,10 @@ class OcpProblem final : public Problem {
     return z;
   }
 
-  // Second-order seed: value (v_j, e_j), first derivatives (e_j, 0).
-  template <int n, class Value>
-  static auto Seed2(Value value) {
-    using Inner = Eigen::AutoDiffScalar<Vec<double, n>>;
-    using Outer = Eigen::AutoDiffScalar<Vec<Inner, n>>;
-    Vec<Outer, n> z;
-    for (int j = 0; j < n; ++j) {
-      z(j).value() = Inner(value(j), n, j);
-      z(j).derivatives().resize(n);
-      for (int k = 0; k < n; ++k) {
-        z(j).derivatives()(k) =
-            Inner(j == k ? 1.0 : 0.0, Vec<double, n>::Zero());
-      }
-    }
-    return z;
-  }
-
   template <int n, class Outer>
   static void Unpack(const Outer& s, double* hess) {
-    for (int k = 0; k < n; ++k) {
-      const auto& dk = s.derivatives()(k).derivatives();
-      for (int j = 0; j < n; ++j) {
-        // A term that does not depend on z leaves an empty derivative.
-        hess[k * n + j] = dk.size() == n ? dk(j) : 0.0;
-      }
-    }
+    internal::Unpack2<n>(s,
+                         [&](int k, int j, double v) { hess[k * n + j] = v; });
   }
 
   // Runs `body`, then checks the outputs for NaN/Inf.

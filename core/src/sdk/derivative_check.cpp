@@ -8,20 +8,29 @@
 namespace trajbench {
 namespace {
 
-double ErrorMeasure(double exact, double fd) {
-  return std::abs(exact - fd) / std::max(1.0, std::abs(fd));
+// See derivative_check.h: the rounding floor is sqrt(eps) |F_i| / h.
+double ErrorMeasure(double exact, double fd, double value_scale, double h) {
+  constexpr double kSqrtEps = 1.4901161193847656e-08;  // sqrt(2^-52).
+  const double scale = std::max(
+      {1.0, std::abs(exact), std::abs(fd), kSqrtEps * value_scale / h});
+  return std::abs(exact - fd) / scale;
 }
 
 // Compares `exact` (rows x cols, row-major) with central differences of
-// `eval` (which writes `rows` outputs for a point of `cols` entries).
+// `eval` (which writes `rows` outputs for a point of `cols` entries). With
+// `magnitudes`, eval writes 2 rows entries: the outputs, then for each the
+// sum of the absolute values of the terms it is a sum of (its rounding
+// error is at most eps times that, and a sum that cancels has a rounding
+// error far above eps times its value); without, |F_i| stands for it.
 DerivativeCheckReport CompareJacobian(
     const std::string& what, std::vector<double> z, int rows,
     const std::vector<double>& exact,
     const std::function<bool(const std::vector<double>&, double*)>& eval,
-    const DerivativeCheckOptions& options) {
+    const DerivativeCheckOptions& options, bool magnitudes = false) {
   DerivativeCheckReport r;
   const int cols = static_cast<int>(z.size());
-  std::vector<double> plus(rows), minus(rows);
+  const int width = magnitudes ? 2 * rows : rows;
+  std::vector<double> plus(width), minus(width);
   for (int j = 0; j < cols; ++j) {
     const double z0 = z[j];
     const double h = options.step * std::max(1.0, std::abs(z0));
@@ -39,7 +48,9 @@ DerivativeCheckReport CompareJacobian(
     for (int i = 0; i < rows; ++i) {
       const double fd = (plus[i] - minus[i]) / (2 * h);
       const double a = exact[static_cast<size_t>(i) * cols + j];
-      const double e = ErrorMeasure(a, fd);
+      const int k = magnitudes ? rows + i : i;
+      const double e = ErrorMeasure(
+          a, fd, std::max(std::abs(plus[k]), std::abs(minus[k])), h);
       ++r.entries_checked;
       if (e > r.max_error || std::isnan(e)) {
         r.max_error = std::isnan(e) ? INFINITY : e;
@@ -178,14 +189,21 @@ DerivativeCheckReport CheckProblemDerivatives(
           return false;
         }
         for (int j = 0; j < nz; ++j) {
-          double s = w * g[j];
-          for (int r = 0; r < nx; ++r) s += mu[r] * fj[r * nz + j];
-          for (int r = 0; r < nc; ++r) s += nu[r] * cj[r * nz + j];
+          double s = w * g[j], m = std::abs(w * g[j]);
+          for (int r = 0; r < nx; ++r) {
+            s += mu[r] * fj[r * nz + j];
+            m += std::abs(mu[r] * fj[r * nz + j]);
+          }
+          for (int r = 0; r < nc; ++r) {
+            s += nu[r] * cj[r * nz + j];
+            m += std::abs(nu[r] * cj[r * nz + j]);
+          }
           out[j] = s;
+          out[nz + j] = m;
         }
         return true;
       },
-      options));
+      options, true));
 
   // Terminal cost at (x, t): gradient and Hessian.
   std::vector<double> zt(x);
@@ -288,12 +306,17 @@ DerivativeCheckReport CheckNlpDerivatives(
             nlp.EvalJacobian(p.data(), jv.data()) != EvalStatus::kOk) {
           return false;
         }
-        for (int j = 0; j < d.n; ++j) out[j] *= obj_factor;
-        for (int k = 0; k < d.nnz_jac; ++k)
+        for (int j = 0; j < d.n; ++j) {
+          out[j] *= obj_factor;
+          out[d.n + j] = std::abs(out[j]);
+        }
+        for (int k = 0; k < d.nnz_jac; ++k) {
           out[cols[k]] += lambda[rows[k]] * jv[k];
+          out[d.n + cols[k]] += std::abs(lambda[rows[k]] * jv[k]);
+        }
         return true;
       },
-      options));
+      options, true));
   return report;
 }
 
