@@ -56,17 +56,19 @@ class Zermelo {
     info.control_units = {"rad"};
     info.free_final_time = true;
     info.final_time = 5.0;  // zrmlin.f guess.
-    info.final_time_min = 0.0;
+    // |y'| = |sin theta| <= 1: no path reaches y = 0 before |y0|.
+    info.final_time_min = std::abs(y0_);
     info.final_time_max = kInfinity;
     info.x_lower.assign(2, -kInfinity);
     info.x_upper.assign(2, kInfinity);
+    // theta is free: Newton steps on the exact Hessian may end at theta*
+    // + 2 pi j (the same path). Bounding it to [0, 2 pi] (the optimum's
+    // (pi/2, 3 pi/2) inside) made Ipopt stop at other local minima (loops,
+    // t_f 1.7..2.1 times t_f*) at N = 20..80 from both guesses.
     info.u_lower = {-kInfinity};
     info.u_upper = {kInfinity};
     info.x0_lower = info.x0_upper = {x0_, y0_};
     info.xf_lower = info.xf_upper = {0.0, 0.0};
-    // N = 40: Ipopt with the exact Hessian converges there from this guess
-    // (at 20, 30, 50, 60, 80 it drives tf to 0 and stops infeasible; see
-    // tests/problems/problems_test.cpp).
     info.default_intervals = 40;
     // zrmlin.f: linear states, theta = 3.14 * 2/3 constant, tf = 5.
     info.guess_times = {0.0, 1.0};

@@ -46,3 +46,5 @@ problems:
   - problem: dubins-car
     intervals: 40
     params: {target: uturn}
+  - problem: marionette
+    intervals: 50

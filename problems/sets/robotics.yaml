@@ -1,8 +1,8 @@
 name: robotics
 description: >-
-  Underactuated swing-ups and the lecture's robots (problems.md A1, A2, 12,
-  13, 14, 16a): the arm toss and its landing variant, the kinematic car with
-  and without a steering bound, the Dubins car.
+  Underactuated swing-ups and the lecture's robots (problems.md A1, A2, A3,
+  12, 13, 14, 16a): the arm toss and its landing variant, the kinematic car
+  with and without a steering bound, the Dubins car, the marionette.
 problems:
   - problem: cartpole
     intervals: 50
@@ -22,3 +22,5 @@ problems:
     params: {steer_limit: 0.78539816339744831}   # |s| <= pi/4
   - problem: dubins-car
     intervals: 40
+  - problem: marionette
+    intervals: 50                     # the reference's grid; ~20 s with hermite-simpson + ipopt

@@ -161,19 +161,37 @@ TEST(ProblemReference, BrachistochronePsopt) {
   EXPECT_LT(r.metrics.state_error, 1e-6);
 }
 
-// Section 5. With Ipopt's exact Hessian and the zrmlin.f guess, Ipopt drives
-// tf towards its bound 0 in the first iterations and ends locally infeasible
-// at most grids (N = 20, 30, 50, 60, 80, 100; solved at 40 and 64, with
-// theta wandering by multiples of 2 pi). With the limited-memory Hessian it
-// converges at every grid tried: tf error 3.2e-8, 2.0e-9, 1.3e-10 and dense
-// state error 3.4e-5, 2.2e-6, 1.4e-7 at N = 20, 40, 80.
+// Section 5. With t_f >= 0, Ipopt's exact Hessian drove t_f towards 0 in
+// its first step and ended locally infeasible at most grids (zermelo.h says
+// why); with t_f >= |y0| (inactive) it converges at every grid: t_f error
+// 3.2e-8, 2.0e-9 (N = 20, 40), dense state error 2.2e-6 at N = 40, 8.6e-9
+// at N = 160.
 TEST(ProblemReference, Zermelo) {
-  host::RunResult r =
-      Solve("zermelo", 80, {"ipopt.hessian_approximation=limited-memory"});
+  host::RunResult r = Solve("zermelo", 80);
   EXPECT_SOLVED(r);
   EXPECT_LT(Rel(r.objective, 5.26493206591), 1e-6);
   EXPECT_LT(r.metrics.state_error, 1e-6);
-  EXPECT_LT(r.metrics.control_error, 1e-4);
+  // Its theta is theta* + 6 pi (control_error 18.85): the same headings.
+  // The limited-memory Hessian reaches theta* itself.
+  host::RunResult l =
+      Solve("zermelo", 80, {"ipopt.hessian_approximation=limited-memory"});
+  EXPECT_SOLVED(l);
+  EXPECT_LT(Rel(l.objective, 5.26493206591), 1e-6);
+  EXPECT_LT(l.metrics.state_error, 1e-6);
+  EXPECT_LT(l.metrics.control_error, 1e-4);
+}
+
+// With the exact Hessian, on every grid (it failed at N = 20, 30, 50, 60,
+// 80 with t_f >= 0; zermelo.h says why), from both guesses.
+TEST(ProblemReference, ZermeloExactHessianOnEveryGrid) {
+  for (int n : {20, 30, 40, 50, 60, 80}) {
+    for (const char* init : {"default", "linear"}) {
+      host::RunResult r =
+          Solve("zermelo", n, {}, 1e-10, "hermite-simpson", init);
+      EXPECT_EQ(r.status, SolveStatus::kSolved) << n << " " << init;
+      EXPECT_LT(Rel(r.objective, 5.26493206591), 1e-6) << n << " " << init;
+    }
+  }
 }
 
 // Section 16a. Bang-singular-bang with switches at t = pi/4 and tf - pi/4,
@@ -293,6 +311,52 @@ TEST(ProblemReference, KinematicCar) {
             {"kinematic-car.steer_limit=0.78539816339744831"}, 1e-12);
   EXPECT_SOLVED(r);
   EXPECT_LT(Rel(r.objective, 0.018813), 1e-4);
+}
+
+// A3. COMPUTED here: the N = 50 Hermite-Simpson NLP value 0.0292283917
+// (marionette.h; N = 100 gives 0.0289943, so it is a value of that grid),
+// tolerance 1e-6. 30 iterations; the per-spring Hessians keep the NLP
+// evaluations at 0.2 s of the solve.
+TEST(ProblemReference, Marionette) {
+  host::RunResult r = Solve("marionette", 50);
+  EXPECT_SOLVED(r);
+  EXPECT_LT(Rel(r.objective, 0.0292283917), 1e-6);
+  EXPECT_LT(r.metrics.defect_max, 1e-8);
+  EXPECT_TRUE(r.metrics.feasible);
+}
+
+// The case for implicit simulation (issue 5): a string 100 times stiffer,
+// k = 5e4 N/m, so omega_max = 2 sqrt(k / m) = 2000 rad/s (the chain's
+// fastest mode, masses in antiphase). At N = 100 (h = 0.02 s, h omega_max
+// = 40, far beyond forward Euler's ~2) forward Euler amplifies that mode
+// by |1 + i h omega| = 40 per step, 40^100 = 1e160 over the horizon: the
+// terminal velocity cost overflows and the harness records an evaluation
+// error naming it, not a crash. Backward Euler damps it by 1 / |1 - i h
+// omega| per step and converges. Its Newton test is 1e-9 (the default
+// 1e-12 is below the attainable residual: cond(I - h J) = h 4k/m = 8e4
+// times the rounding of accelerations of order 100).
+TEST(ProblemReference,
+     MarionetteBackwardEulerConvergesWhereForwardEulerBlowsUp) {
+  const std::vector<std::string> stiff = {"marionette.k=50000"};
+  auto with = [&](std::vector<std::string> o, const std::string& integrator) {
+    o.insert(o.end(), stiff.begin(), stiff.end());
+    o.push_back("single-shooting.integrator=" + integrator);
+    return o;
+  };
+  host::RunResult forward = Solve("marionette", 100, with({}, "euler-forward"),
+                                  1e-6, "single-shooting", "linear");
+  EXPECT_EQ(forward.status, SolveStatus::kEvalError)
+      << SolveStatusName(forward.status) << ": " << forward.native_message;
+  const std::string message = forward.native_message + forward.error;
+  EXPECT_NE(message.find("not finite"), std::string::npos) << message;
+  EXPECT_NE(message.find("marionette"), std::string::npos) << message;
+
+  host::RunResult backward =
+      Solve("marionette", 100,
+            with({"single-shooting.newton_tolerance=1e-9"}, "euler-backward"),
+            1e-6, "single-shooting", "linear");
+  EXPECT_SOLVED(backward);
+  EXPECT_TRUE(std::isfinite(backward.objective));
 }
 
 // ------------------------------------------------------------ the library
