@@ -204,10 +204,14 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // multiple shooting with RK4 is far outside RK4's stability interval
 // (h omega <= 2.8), each segment amplifies the rounding of its stages by
 // (h omega)^4 / 24 and the differences of O(1e4) entries carry errors of
-// 1e-6..4e-6 relative, as for the Goddard rocket; with implicit midpoint,
-// and single shooting with backward Euler, Newton's method from the
-// explicit guess k = f(x) (off by a factor h omega) fails to converge, or
-// converges to another root, at the random states or their perturbations.
+// 1e-6..4e-6 relative, as for the Goddard rocket (the scale-aware measure
+// sees only |G_i|, not the rounding amplified inside the segment); with
+// implicit midpoint, Newton's method from the explicit guess k = f(x) (off
+// by a factor h omega) converges to another root at perturbed points
+// (differences of 762 against exact values of 1.7); single shooting with
+// backward Euler fails an evaluation while differencing: the default
+// Newton tolerance 1e-12 (1 + |k|) is below the attainable residual,
+// about cond(I - h J) eps |f|, cond up to h 4k/m = 2e4 here.
 
 std::string KnownUnusableDifferences(const Case& c) {
   const std::string& t = c.variant.transcription;
@@ -226,8 +230,8 @@ std::string KnownUnusableDifferences(const Case& c) {
     }
     if ((t == "multiple-shooting" && integrator == "implicit-midpoint") ||
         (t == "single-shooting" && integrator == "euler-backward")) {
-      return "Newton solves of implicit steps at h omega_max = 12..100 fail "
-             "or jump at random states";
+      return "Newton solves of implicit steps at h omega_max = 12..100 jump "
+             "to another root or miss their 1e-12 tolerance";
     }
   }
   if (t == "multiple-shooting" && p == "acrobot-swingup" &&
