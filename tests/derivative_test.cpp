@@ -78,12 +78,14 @@ INSTANTIATE_TEST_SUITE_P(AllProblems, ProblemDerivatives,
 // A problem whose dynamics Jacobian is wrong in one entry.
 class WrongJacobian final : public Problem {
  public:
-  explicit WrongJacobian(const Problem& inner) : inner_(inner) {}
+  explicit WrongJacobian(const Problem& inner, int entry = 0,
+                         double delta = 1e-3)
+      : inner_(inner), entry_(entry), delta_(delta) {}
   const ProblemInfo& info() const noexcept override { return inner_.info(); }
   EvalStatus Dynamics(double t, const double* x, const double* u, double* f,
                       double* jac) const noexcept override {
     EvalStatus s = inner_.Dynamics(t, x, u, f, jac);
-    if (jac != nullptr) jac[0] += 1e-3;
+    if (jac != nullptr) jac[entry_] += delta_;
     return s;
   }
   EvalStatus RunningCost(double t, const double* x, const double* u, double* l,
@@ -117,6 +119,8 @@ class WrongJacobian final : public Problem {
 
  private:
   const Problem& inner_;
+  int entry_;
+  double delta_;
 };
 
 TEST(DerivativeChecker, DetectsAWrongJacobianEntry) {
@@ -130,6 +134,28 @@ TEST(DerivativeChecker, DetectsAWrongJacobianEntry) {
   EXPECT_FALSE(r.ok);
   EXPECT_NEAR(r.max_error, 1e-3, 1e-5) << r.Summary();
   EXPECT_NE(r.worst.find("df/dz(0, 0)"), std::string::npos) << r.worst;
+}
+
+// The scale-aware measure on a function of size 1e4 (the marionette's
+// accelerations at random configurations): the difference's rounding is
+// about eps |F| / h = 2e-6 there, and an error of 1e-2 in an entry of order
+// 1 (d v1x' / d v1x = c/m e_x^2) is still caught, at 1e-2 / (sqrt(eps)
+// |F| / h) = 7e-5 > 1e-6.
+TEST(DerivativeChecker, DetectsAWrongEntryOfALargeFunction) {
+  const auto& rec = BuildRegistry().Require(PluginKind::kProblem, "marionette");
+  auto problem = host::Registry::Create<Problem>(rec, {});
+  const int nz = problem->info().nz(), row = 22, col = 22;  // v1x', v1x.
+  WrongJacobian wrong(*problem, row * nz + col, 1e-2);
+  std::mt19937 rng(1);
+  RandomPoint p = Draw(problem->info(), rng);
+  std::vector<double> f(problem->info().nx());
+  ASSERT_EQ(problem->Dynamics(p.t, p.x.data(), p.u.data(), f.data(), nullptr),
+            EvalStatus::kOk);
+  EXPECT_GT(std::abs(f[row]), 1e3);
+  DerivativeCheckReport r =
+      CheckProblemDerivatives(wrong, p.t, p.x, p.u, p.mu, p.w, p.nu);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.worst.find("df/dz(22, 22)"), std::string::npos) << r.worst;
 }
 
 }  // namespace
