@@ -29,6 +29,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Boost.Odeint is header-only.
 find_package(yaml-cpp REQUIRED)    # Suite files.
 find_package(SQLite3 REQUIRED)     # The results store.
+find_package(ompl REQUIRED)        # The OMPL initializers.
 
 # Project warnings; applied to every target of this tree, never exported.
 add_library(trajbench_warnings INTERFACE)

@@ -37,7 +37,8 @@ add_executable(trajbench_tests
   transcription_conformance_test.cpp
   free_final_time_test.cpp
   convergence_test.cpp
-  suite_test.cpp)
+  suite_test.cpp
+  initializer_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)

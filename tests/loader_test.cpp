@@ -23,8 +23,10 @@ TEST(Loader, RejectsAnotherAbiVersionBeforeAnythingElse) {
   r.LoadLibrary(kBroken + "/broken_bad_abi.so");
   EXPECT_TRUE(r.plugins().empty());
   EXPECT_EQ(FailureFor(r, "broken_bad_abi.so"),
-            "ABI version mismatch: plugin has 999, host expects 1 (rebuild the "
-            "plugin against this SDK)");
+            "ABI version mismatch: plugin has 999, host expects " +
+                std::to_string(TRAJBENCH_ABI_VERSION) +
+                " (rebuild the "
+                "plugin against this SDK)");
 }
 
 TEST(Loader, RejectsAnotherBuildTag) {

@@ -141,6 +141,9 @@ int main(int argc, char** argv) {
       ->excludes("--intervals");
   solve->add_option("--init", spec.initializer, "Initializer name")
       ->default_val("linear");
+  solve->add_flag("--init-fallback", spec.init_fallback,
+                  "If the initializer fails, solve from the problem's "
+                  "default guess (recorded as init_status fallback)");
   solve->add_option("--option", spec.options,
                     "plugin.key=value, for any plugin of the run (repeatable)");
   std::vector<std::string> params;

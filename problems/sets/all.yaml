@@ -46,3 +46,9 @@ problems:
   - problem: dubins-car
     intervals: 40
     params: {target: uturn}
+  - problem: car-maze
+    intervals: 80
+  - problem: point-mass-forest
+    intervals: 50
+  - problem: arm-obstacle
+    intervals: 50

@@ -2,7 +2,8 @@ name: robotics
 description: >-
   Underactuated swing-ups and the lecture's robots (problems.md A1, A2, 12,
   13, 14, 16a): the arm toss and its landing variant, the kinematic car with
-  and without a steering bound, the Dubins car.
+  and without a steering bound, the Dubins car; and the obstacle problems
+  car-maze and arm-obstacle (problems.md B).
 problems:
   - problem: cartpole
     intervals: 50
@@ -22,3 +23,7 @@ problems:
     params: {steer_limit: 0.78539816339744831}   # |s| <= pi/4
   - problem: dubins-car
     intervals: 40
+  - problem: car-maze          # obstacle problems: the initial-guess study
+    intervals: 80
+  - problem: arm-obstacle
+    intervals: 50

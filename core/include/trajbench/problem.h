@@ -49,6 +49,51 @@ struct Reference {
   double tolerance = 0.0;
 };
 
+// What a sampling-based planner needs of a problem (design.md section 3's
+// "planning view"): a configuration space made of some state components, the
+// obstacles, and the goal region. Geometry is not repeated here: the
+// obstacles are path constraints of the problem, c_j(t, x, u) <= 0, in smooth
+// signed-distance form (c_j = -(distance to obstacle j), metres or the
+// problem's length unit), listed by index. A planner tests a configuration q
+// by building the full state x = x_nominal with x[config[k]] = q_k and
+// evaluating those constraints at t_0 with u = 0 (obstacle constraints must
+// not depend on t, u or the non-configuration components).
+struct PlanningView {
+  // State indices forming the configuration q (k entries, in this order).
+  std::vector<int> config;
+  // Per configuration component, the state index holding dq_k/dt, or -1
+  // (double integrators: the velocity states). Used by geometric planners to
+  // fill velocities from the path's derivative.
+  std::vector<int> config_rate;
+  // State index holding the heading of a wheeled vehicle, which a geometric
+  // planner fills with the direction of its path in the first two
+  // configuration components (atan2(dq_2, dq_1), unwrapped), or -1.
+  int heading = -1;
+  // Finite sampling bounds of every state component (nx each): the state
+  // bounds where those are finite, else the region a planner may explore.
+  std::vector<double> state_lower, state_upper;
+  // Finite sampling bounds of every control (nu each), for control-based
+  // planners: the control bounds where finite, else a plausible range.
+  std::vector<double> control_lower, control_upper;
+  // Indices into the path constraints that are obstacles (signed distance).
+  std::vector<int> obstacles;
+  // Safety margin (metres, >= 0) that the obstacle constraints add to the
+  // true geometry: c_j = -(distance to obstacle j) + margin. A transcription
+  // imposes them at its constraint points only and may cut corners between
+  // them; the margin absorbs that, and the harness judges collisions against
+  // the true geometry on its dense grid (Metrics::clearance_min >= 0).
+  double margin = 0.0;
+  // Goal region: |x[goal_index[i]] - goal[i]|_2 <= goal_tolerance over the
+  // listed state components (a subset of the state; a control planner uses
+  // all of them, a geometric planner those that are configuration
+  // components). Units of the states; one Euclidean norm.
+  std::vector<int> goal_index;
+  std::vector<double> goal;
+  double goal_tolerance = 0.1;
+
+  bool empty() const { return config.empty(); }
+};
+
 struct ProblemInfo {
   std::string name;
   std::string description;
@@ -82,6 +127,9 @@ struct ProblemInfo {
   bool has_reference = false;
   Reference reference;
   bool has_analytic_solution = false;
+
+  // Empty (no config components) when the problem offers none.
+  PlanningView planning;
 
   int nx() const { return static_cast<int>(state_names.size()); }
   int nu() const { return static_cast<int>(control_names.size()); }

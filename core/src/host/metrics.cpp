@@ -101,6 +101,11 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     m.defect_max = traj.constraint_times.empty() ? NAN : defect;
 
     double dense_defect = 0, bounds = 0, path = 0, serr = 0, cerr = 0;
+    // Obstacle constraints are signed distances (PlanningView): the
+    // clearance is the smallest distance to any of them on the dense grid.
+    double clearance = kInfinity;
+    const std::vector<int>& obstacles = info.planning.obstacles;
+    const double margin = info.planning.margin;
     std::vector<double> xs(nx), us(nu);
     bool analytic = info.has_analytic_solution;
     for (double t : dense) {
@@ -119,6 +124,12 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
                                     nullptr) != EvalStatus::kOk) {
           throw EvalError(problem.last_error());
         }
+        // Obstacle rows are judged against the true geometry: their margin
+        // is a device of the formulation (PlanningView::margin).
+        for (int r : obstacles) {
+          ev.c[r] -= margin;
+          clearance = std::min(clearance, -ev.c[r]);
+        }
         for (int r = 0; r < nc; ++r) path = std::max(path, ev.c[r]);
       }
       if (analytic && problem.AnalyticSolution(t, xs.data(), us.data())) {
@@ -131,6 +142,7 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     m.dense_defect_max = dense_defect;
     m.bound_violation = bounds;
     m.path_violation = path;
+    if (!obstacles.empty()) m.clearance_min = clearance;
     if (analytic) {
       m.state_error = serr;
       m.control_error = cerr;

@@ -45,8 +45,13 @@ struct Metrics {
   double resim_error = NAN;
   // Violation of the final conditions by x_sim(t_f), inf-norm.
   double resim_final_error = NAN;
-  double bound_violation = NAN;     // State and control bounds, dense grid.
-  double path_violation = NAN;      // max(c, 0), dense grid.
+  double bound_violation = NAN;  // State and control bounds, dense grid.
+  // max(c, 0), dense grid; obstacle constraints (PlanningView::obstacles)
+  // without their margin, i.e. against the true geometry.
+  double path_violation = NAN;
+  // Smallest signed distance to the true obstacles of the problem's planning
+  // view on the dense grid (negative: inside one); NaN without obstacles.
+  double clearance_min = NAN;
   double boundary_violation = NAN;  // Initial and final conditions.
   double state_error = NAN;         // max ||x - x*||_inf, dense grid.
   double control_error = NAN;       // max ||u - u*||_inf, dense grid.

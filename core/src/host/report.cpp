@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "host/store.h"
 
@@ -210,6 +211,67 @@ Data Collect(const std::string& db) {
   return d;
 }
 
+// The initial-guess study (README, "Initial guesses"): per problem,
+// transcription and initializer, over seeds and repetitions. Only when the
+// runs use more than one initializer.
+Table InitializerTable(const Data& d) {
+  Table t;
+  std::set<std::string> initializers;
+  for (const auto& r : d.runs) initializers.insert(Str(r["initializer_label"]));
+  if (initializers.size() < 2) return t;
+  t.title =
+      "Initial guesses (success: solved or acceptable and feasible on the "
+      "dense grid, obstacles against their true geometry; medians over "
+      "seeds; total time = initialization + setup + solve)";
+  t.header = {"problem",          "transcription",
+              "initializer",      "runs",
+              "success rate",     "median objective",
+              "median total [s]", "median init [s]",
+              "init failures",    "guess clear [m]"};
+  std::map<std::tuple<std::string, std::string, std::string>,
+           std::vector<const nlohmann::json*>>
+      groups;
+  std::vector<std::tuple<std::string, std::string, std::string>> order;
+  for (const auto& r : d.runs) {
+    if (Str(r["status"]) == "skipped") continue;
+    auto key =
+        std::make_tuple(Str(r["problem_label"]), Str(r["transcription_label"]),
+                        Str(r["initializer_label"]));
+    if (!groups.count(key)) order.push_back(key);
+    groups[key].push_back(&r);
+  }
+  for (const auto& key : order) {
+    const auto& runs = groups[key];
+    std::vector<double> objective, total, init, clearance;
+    int successes = 0, failures = 0;
+    for (const nlohmann::json* r : runs) {
+      const double tt = Num((*r)["init_time"]) + Num((*r)["setup_time"]) +
+                        Num((*r)["solve_time"]);
+      if (!std::isnan(tt)) total.push_back(tt);
+      if (!std::isnan(Num((*r)["init_time"])))
+        init.push_back(Num((*r)["init_time"]));
+      if (!std::isnan(Num((*r)["guess_clearance_min"])))
+        clearance.push_back(Num((*r)["guess_clearance_min"]));
+      if (Str((*r)["init_status"]) != "ok") ++failures;
+      if (Success(*r)) {
+        ++successes;
+        objective.push_back(Num((*r)["objective"]));
+      }
+    }
+    auto med = [](const std::vector<double>& v, const char* f) {
+      return v.empty() ? std::string("-")
+                       : fmt::format(fmt::runtime(f), Median(v));
+    };
+    t.rows.push_back({std::get<0>(key), std::get<1>(key), std::get<2>(key),
+                      std::to_string(runs.size()),
+                      fmt::format("{:.0f}%", 100.0 * successes / runs.size()),
+                      med(objective, "{:.6g}"), med(total, "{:.3f}"),
+                      med(init, "{:.3f}"), std::to_string(failures),
+                      med(clearance, "{:.3f}")});
+  }
+  return t;
+}
+
 std::vector<Table> Tables(const Data& d) {
   std::vector<Table> tables;
   bool with_seed = false;
@@ -256,6 +318,9 @@ std::vector<Table> Tables(const Data& d) {
          Str(m["skipped"])});
   }
   tables.push_back(std::move(s));
+  if (Table t = InitializerTable(d); !t.rows.empty()) {
+    tables.push_back(std::move(t));
+  }
   for (const auto* prof : {&d.time_profile, &d.iteration_profile}) {
     Table t;
     t.title = fmt::format(

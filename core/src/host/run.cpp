@@ -214,13 +214,27 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     auto init_start = Clock::now();
     Trajectory guess;
     std::string error;
-    if (!initializer->Initialize(*problem, grid, &guess, &error)) {
-      r.status = SolveStatus::kError;
-      r.error = Describe(init_rec) + " failed: " + error;
-      return r;
+    r.init_status = "ok";
+    if (!initializer->Initialize(*problem, grid, &guess, &r.init_report,
+                                 &error)) {
+      r.init_error = Describe(init_rec) + " failed: " + error;
+      if (!spec.init_fallback) {
+        r.timing.init = Seconds(init_start, Clock::now());
+        r.init_status = "failed";
+        r.status = SolveStatus::kError;
+        r.error = r.init_error;
+        return r;
+      }
+      r.init_status = "fallback";
+      guess =
+          DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
+      error.clear();
     }
     auto init_end = Clock::now();
     r.timing.init = Seconds(init_start, init_end);
+    // The guess is measured like a solution: its defect, re-simulation,
+    // violations and obstacle clearance, from the trajectory alone.
+    r.guess_metrics = ComputeMetrics(*problem, guess, spec.metric_options);
 
     std::unique_ptr<TranscribedNlp> nlp(
         transcription->Transcribe(*problem, grid, guess, &error));
@@ -314,6 +328,7 @@ nlohmann::json ToJson(const RunResult& r) {
   j["resim_final_error"] = Num(m.resim_final_error);
   j["bound_violation"] = Num(m.bound_violation);
   j["path_violation"] = Num(m.path_violation);
+  j["clearance_min"] = Num(m.clearance_min);
   j["boundary_violation"] = Num(m.boundary_violation);
   j["state_error"] = Num(m.state_error);
   j["control_error"] = Num(m.control_error);
@@ -354,6 +369,25 @@ nlohmann::json ToJson(const RunResult& r) {
       "dual_infeasibility", "mu",        "primal_step",
       "dual_step"};
   j["history"] = history;
+  nlohmann::json init = nlohmann::json::object();
+  init["status"] = r.init_status;
+  init["error"] = r.init_error;
+  init["fallback_enabled"] = r.spec.init_fallback;
+  nlohmann::json figures = nlohmann::json::object();
+  for (const auto& [k, v] : r.init_report.figures) figures[k] = Num(v);
+  for (const auto& [k, v] : r.init_report.notes) figures[k] = v;
+  init["report"] = figures;
+  const Metrics& gm = r.guess_metrics;
+  init["guess"] = {{"feasible", gm.feasible},
+                   {"objective_true", Num(gm.objective_true)},
+                   {"dense_defect_max", Num(gm.dense_defect_max)},
+                   {"resim_error", Num(gm.resim_error)},
+                   {"bound_violation", Num(gm.bound_violation)},
+                   {"path_violation", Num(gm.path_violation)},
+                   {"boundary_violation", Num(gm.boundary_violation)},
+                   {"clearance_min", Num(gm.clearance_min)},
+                   {"metric_error", gm.error}};
+  j["initializer_run"] = init;
   j["plugins"] = r.plugins;
   j["provenance"] = Provenance();
   return j;
@@ -388,6 +422,18 @@ std::string ToText(const RunResult& r) {
                    g(m.boundary_violation));
   s << fmt::format("  analytic errors    state {}, control {}\n",
                    g(m.state_error), g(m.control_error));
+  if (!std::isnan(m.clearance_min))
+    s << fmt::format("  clearance_min      {}\n", g(m.clearance_min));
+  s << fmt::format(
+      "  initial guess      {}{}: dense defect {}, resim {}, "
+      "path {}, clearance {}\n",
+      r.init_status, r.init_error.empty() ? "" : " (" + r.init_error + ")",
+      g(r.guess_metrics.dense_defect_max), g(r.guess_metrics.resim_error),
+      g(r.guess_metrics.path_violation), g(r.guess_metrics.clearance_min));
+  for (const auto& [k, v] : r.init_report.figures)
+    s << fmt::format("    {:<16} {}\n", k, g(v));
+  for (const auto& [k, v] : r.init_report.notes)
+    s << fmt::format("    {:<16} {}\n", k, v);
   s << fmt::format("  iterations         {}\n", r.iterations);
   s << fmt::format(
       "  time [s]           setup {:.4f}, init {:.4f}, solve {:.4f} "

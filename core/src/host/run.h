@@ -11,6 +11,7 @@
 
 #include "host/loader.h"
 #include "host/metrics.h"
+#include "trajbench/initializer.h"
 #include "trajbench/solver.h"
 #include "trajbench/trajectory.h"
 
@@ -29,6 +30,10 @@ struct RunSpec {
   std::vector<std::string> options;
   SolveSettings settings;
   MetricOptions metric_options;
+  // When the initializer fails: false (default) ends the run with status
+  // error; true solves from the problem's default guess instead, and the
+  // run records init_status "fallback".
+  bool init_fallback = false;
 };
 
 struct Timing {
@@ -64,7 +69,15 @@ struct RunResult {
   std::vector<std::pair<std::string, std::string>> solver_settings;
   nlohmann::json plugins;  // kind, name, version, backend, path of each.
   Trajectory trajectory;   // The solution, with its interpolant.
-  std::string error;       // Why the run could not complete, if it could not.
+  // The initial guess: "ok", "failed" (the run ends) or "fallback" (it went
+  // on from the problem's default guess); the initializer's reason; what the
+  // initializer reported; and the harness's own metrics of the guess it
+  // solved from (the same figures as for the solution).
+  std::string init_status;
+  std::string init_error;
+  InitializerReport init_report;
+  Metrics guess_metrics;
+  std::string error;  // Why the run could not complete, if it could not.
 };
 
 // Why this transcription and solver cannot run this problem (free final

@@ -15,7 +15,7 @@ namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -212,9 +212,42 @@ const std::vector<ColumnDef>& ColumnDefs() {
          {"objective", "objective_true", "objective_gap", "defect_max",
           "dense_defect_max", "collocation_error", "resim_error",
           "resim_final_error", "bound_violation", "path_violation",
-          "boundary_violation", "state_error", "control_error"}) {
+          "clearance_min", "boundary_violation", "state_error",
+          "control_error"}) {
       fig(m, "REAL");
     }
+    // The initial guess: its status, the harness's metrics of it, and the
+    // initializer's own report (JSON).
+    cell("init_fallback", "INTEGER",
+         [](const Cell& c) { return c.init_fallback ? 1 : 0; });
+    for (const char* k : {"status", "error"}) {
+      d.push_back(
+          {{k == std::string("status") ? "init_status" : "init_error", "TEXT"},
+           [k](const Outcome& o, int) -> nlohmann::json {
+             return Sub(o.result, "initializer_run", k);
+           }});
+    }
+    for (auto [col, k] : std::vector<std::pair<const char*, const char*>>{
+             {"guess_feasible", "feasible"},
+             {"guess_dense_defect_max", "dense_defect_max"},
+             {"guess_resim_error", "resim_error"},
+             {"guess_path_violation", "path_violation"},
+             {"guess_clearance_min", "clearance_min"}}) {
+      d.push_back({{col, k == std::string("feasible") ? "INTEGER" : "REAL"},
+                   [k](const Outcome& o, int) -> nlohmann::json {
+                     auto it = o.result.find("initializer_run");
+                     if (it == o.result.end()) return nullptr;
+                     auto g = it->find("guess");
+                     if (g == it->end()) return nullptr;
+                     return Figure(*g, k);
+                   }});
+    }
+    d.push_back(
+        {{"init_report", "TEXT"}, [](const Outcome& o, int) -> nlohmann::json {
+           auto it = o.result.find("initializer_run");
+           if (it == o.result.end()) return nullptr;
+           return it->value("report", nlohmann::json::object()).dump();
+         }});
     fig("iterations", "INTEGER");
     for (const char* m : {"setup_time", "init_time", "solve_time",
                           "callback_time", "solver_time"}) {

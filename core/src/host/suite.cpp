@@ -86,6 +86,12 @@ class Reader {
     }
     return v;
   }
+  bool Bool(const YAML::Node& n, const std::string& key) const {
+    std::string s = Scalar(n, key);
+    if (s == "true") return true;
+    if (s == "false") return false;
+    Fail(n.Mark(), key, fmt::format("expected true or false, got '{}'", s));
+  }
   int Int(const YAML::Node& n, const std::string& key, int min) const {
     std::string s = Scalar(n, key);
     char* end = nullptr;
@@ -221,6 +227,7 @@ RunSpec Cell::ToRunSpec() const {
   }
   spec.settings = settings;
   spec.metric_options.feasibility_tolerance = metric_feasibility_tolerance;
+  spec.init_fallback = init_fallback;
   return spec;
 }
 
@@ -235,6 +242,7 @@ nlohmann::json Cell::ToJson() const {
           {"knots", knots},
           {"seed", seed},
           {"repetition", repetition},
+          {"init_fallback", init_fallback},
           {"optimality_tolerance", settings.optimality_tolerance},
           {"feasibility_tolerance", settings.feasibility_tolerance},
           {"max_iterations", settings.max_iterations},
@@ -259,6 +267,7 @@ Cell Cell::FromJson(const nlohmann::json& j) {
   if (j.contains("knots")) c.knots = j.at("knots").get<std::vector<double>>();
   c.seed = j.at("seed").get<int>();
   c.repetition = j.at("repetition").get<int>();
+  c.init_fallback = j.value("init_fallback", false);
   c.settings.optimality_tolerance = j.at("optimality_tolerance").get<double>();
   c.settings.feasibility_tolerance =
       j.at("feasibility_tolerance").get<double>();
@@ -288,6 +297,7 @@ std::string RunKey(const Cell& c) {
       c.metric_feasibility_tolerance, c.time_limit, c.memory_limit_mb);
   // Uniform grids keep the keys they always had.
   if (!c.knots.empty()) s += fmt::format("|knots={}", fmt::join(c.knots, ","));
+  if (c.init_fallback) s += "|fallback=1";
   return Fnv1aHex(s);
 }
 
@@ -411,7 +421,7 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   r.CheckKeys(root, "",
               {"name", "description", "problems", "transcriptions", "solvers",
                "initializers", "grids", "seeds", "repetitions", "exclude",
-               "limits", "tolerances"});
+               "initializer_fallback", "limits", "tolerances"});
   suite.hash = Fnv1aHex(suite.text);
   suite.name = root["name"] ? r.String(root["name"], "name")
                             : fs::path(path).stem().string();
@@ -537,6 +547,10 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   }
 
   Cell proto;
+  if (root["initializer_fallback"]) {
+    proto.init_fallback =
+        r.Bool(root["initializer_fallback"], "initializer_fallback");
+  }
   if (YAML::Node l = root["limits"]) {
     r.CheckKeys(l, "limits", {"time", "memory_mb", "grace"});
     if (l["time"]) proto.time_limit = r.Double(l["time"], "time");

@@ -19,6 +19,9 @@
 //   grids: [10, 20, [0, 0.1, 0.5, 1]]  # optional: N (uniform) or explicit
 //                                     #   normalized knots (see Grid below)
 //   seeds: [0, 1]                     # optional, default [0]
+//   initializer_fallback: false       # optional: on an initializer failure
+//                                     #   solve from the problem's default
+//                                     #   guess (recorded) instead of failing
 //   repetitions: 1                    # optional, default 1
 //   exclude:                          # optional: cells matching every field
 //     - {problem: cartpole, solver: nlopt*}   # of an entry are left out
@@ -68,6 +71,8 @@ struct Cell {
   std::vector<double> knots;
   int seed = 0;
   int repetition = 0;  // 0-based.
+  // The suite's initializer_fallback (RunSpec::init_fallback).
+  bool init_fallback = false;
   SolveSettings settings;
   double metric_feasibility_tolerance = 1e-6;
   double time_limit = 60;      // Wall seconds, enforced by the parent.

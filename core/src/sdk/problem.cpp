@@ -30,6 +30,53 @@ std::string_view ReferenceKindName(ReferenceKind kind) {
   return "unknown";
 }
 
+namespace {
+std::string ValidatePlanning(const PlanningView& v, const ProblemInfo& info) {
+  const int n = info.nx();
+  auto index_ok = [](int i, int size) { return i >= 0 && i < size; };
+  if (v.config_rate.size() != v.config.size())
+    return "planning.config_rate must have one entry per config component";
+  for (size_t k = 0; k < v.config.size(); ++k) {
+    if (!index_ok(v.config[k], n)) return "planning.config index out of range";
+    if (v.config_rate[k] != -1 && !index_ok(v.config_rate[k], n))
+      return "planning.config_rate index out of range";
+  }
+  if (static_cast<int>(v.state_lower.size()) != n ||
+      static_cast<int>(v.state_upper.size()) != n)
+    return "planning.state_lower/state_upper need nx entries";
+  for (int i = 0; i < n; ++i) {
+    if (!(std::isfinite(v.state_lower[i]) && std::isfinite(v.state_upper[i]) &&
+          v.state_lower[i] < v.state_upper[i]))
+      return "planning bounds of " + info.state_names[i] +
+             " must be finite with lower < upper";
+  }
+  if (static_cast<int>(v.control_lower.size()) != info.nu() ||
+      static_cast<int>(v.control_upper.size()) != info.nu())
+    return "planning.control_lower/control_upper need nu entries";
+  for (int j = 0; j < info.nu(); ++j) {
+    if (!(std::isfinite(v.control_lower[j]) &&
+          std::isfinite(v.control_upper[j]) &&
+          v.control_lower[j] <= v.control_upper[j]))
+      return "planning bounds of " + info.control_names[j] +
+             " must be finite with lower <= upper";
+  }
+  if (v.heading != -1 && (!index_ok(v.heading, n) || v.config.size() < 2))
+    return "planning.heading needs a state index and two config components";
+  for (int j : v.obstacles) {
+    if (!index_ok(j, info.num_path))
+      return "planning.obstacles index out of range of the path constraints";
+  }
+  if (v.goal_index.empty() || v.goal.size() != v.goal_index.size())
+    return "planning.goal needs one value per goal_index entry";
+  for (int i : v.goal_index) {
+    if (!index_ok(i, n)) return "planning.goal_index out of range";
+  }
+  if (!(v.goal_tolerance > 0)) return "planning.goal_tolerance must be > 0";
+  if (!(v.margin >= 0)) return "planning.margin must be >= 0";
+  return "";
+}
+}  // namespace
+
 std::string ProblemInfo::Validate() const {
   const size_t n = state_names.size(), m = control_names.size();
   if (n == 0) return "no states";
@@ -71,7 +118,7 @@ std::string ProblemInfo::Validate() const {
     }
   }
   if (default_intervals < 1) return "default_intervals must be positive";
-  return "";
+  return planning.empty() ? "" : ValidatePlanning(planning, *this);
 }
 
 void PointStateBounds(const ProblemInfo& info, int i, bool first, bool last,

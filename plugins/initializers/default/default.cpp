@@ -21,7 +21,8 @@ class DefaultInitializer final : public InitializerBase {
   explicit DefaultInitializer(const Options&) {}
 
  protected:
-  Trajectory DoInitialize(const Problem& problem, const Grid& grid) override {
+  Trajectory DoInitialize(const Problem& problem, const Grid& grid,
+                          InitializerReport*) override {
     const ProblemInfo& info = problem.info();
     return DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
   }

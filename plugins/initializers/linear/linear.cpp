@@ -19,7 +19,8 @@ class LinearInitializer final : public InitializerBase {
   explicit LinearInitializer(const Options&) {}
 
  protected:
-  Trajectory DoInitialize(const Problem& problem, const Grid& grid) override {
+  Trajectory DoInitialize(const Problem& problem, const Grid& grid,
+                          InitializerReport*) override {
     ProblemInfo info = problem.info();
     // Ignore the problem's key frames: this initializer is the straight line.
     info.guess_times.clear();

@@ -15,7 +15,8 @@ class ExampleHold final : public trajbench::InitializerBase {
 
  protected:
   trajbench::Trajectory DoInitialize(const trajbench::Problem& problem,
-                                     const trajbench::Grid& grid) override {
+                                     const trajbench::Grid& grid,
+                                     trajbench::InitializerReport*) override {
     const trajbench::ProblemInfo& info = problem.info();
     std::vector<double> x0, xf;
     trajbench::BoundaryGuess(info, &x0, &xf);

@@ -1,0 +1,79 @@
+// What the two OMPL initializers share: the problem's planning view as OMPL
+// sees it (validity from the obstacle constraints, the goal region), seeding
+// and logging, and the filling of a trajectory's controls by least-squares
+// inverse dynamics. Internal to plugins/initializers/.
+#ifndef TRAJBENCH_PLUGINS_INITIALIZERS_OMPL_COMMON_H_
+#define TRAJBENCH_PLUGINS_INITIALIZERS_OMPL_COMMON_H_
+
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "trajbench/options.h"
+#include "trajbench/problem.h"
+#include "trajbench/trajectory.h"
+
+namespace trajbench::ompl_init {
+
+// "OMPL 1.5.2": the version compiled against (Debian's config.h leaves
+// OMPL_VERSION empty; the numeric macros are set).
+std::string OmplVersion();
+
+// The planning view of `problem`, or an exception saying the problem has
+// none (so the initializer fails with that reason).
+const PlanningView& RequireView(const ProblemInfo& info,
+                                const std::string& plugin);
+
+// Seeds OMPL's random number generators (ompl::RNG::setSeed: the seed of the
+// seeds of every RNG created afterwards; a worker process runs one cell, so
+// every planner and simplifier of the run draws from it) and silences its
+// informational log. Call before creating any OMPL object.
+void SeedAndQuiet(int seed);
+
+// Obstacle clearance of the full state x (nx) at t_0 with zero controls:
+// min over the planning view's obstacles of -c_j (signed distance). Throws
+// if the path constraints cannot be evaluated.
+class Clearance {
+ public:
+  explicit Clearance(const Problem& problem);
+  double operator()(const double* x) const;
+  // The index of the constraint that gave the last minimum.
+  int last_obstacle() const { return last_; }
+
+ private:
+  const Problem& problem_;
+  std::vector<double> u0_;
+  mutable std::vector<double> c_;
+  mutable int last_ = -1;
+};
+
+// Fills g->u at every knot by least-squares inverse dynamics:
+//   u_k = argmin over u in [u_lower, u_upper] of |f(t_k, x_k, u) - x'_k|^2,
+// with x'_k the central difference of the knot states (one-sided at the
+// ends), by projected Gauss-Newton from the projection of 0 (20 steps at
+// most). For dynamics linear in u (double integrators) this is the exact
+// inverse; for the kinematic car it recovers speed and steering.
+void InverseDynamicsControls(const Problem& problem, Trajectory* g);
+
+// When a planner stops: after `time` seconds; after `iterations` checks of
+// the condition (planners check once per iteration; 0: no limit); and,
+// unless `optimize`, at the first exact solution (planners that publish it
+// during the search: RRTConnect, RRT, PRM... SST publishes only at the end,
+// so it runs to a limit). A planner that stops on iterations or on its
+// first solution is deterministic for a seed; one stopped by time is not.
+ompl::base::PlannerTerminationCondition Termination(
+    const ompl::base::ProblemDefinitionPtr& pdef, double time, long iterations,
+    bool optimize, std::shared_ptr<long> checks);
+
+// The options both planners take: planner budget and determinism.
+std::vector<OptionSpec> BudgetOptions(const char* time, const char* iterations);
+
+// Distance from x to the view's goal over its goal components.
+double GoalDistance(const PlanningView& view, const double* x);
+
+}  // namespace trajbench::ompl_init
+
+#endif  // TRAJBENCH_PLUGINS_INITIALIZERS_OMPL_COMMON_H_
