@@ -27,6 +27,9 @@ struct Variant {
 const std::vector<Variant>& Variants() {
   static const std::vector<Variant> v = {
       {"hermite-simpson", "hermite-simpson", {}},
+      {"hermite-simpson-compressed",
+       "hermite-simpson",
+       {{"form", "compressed"}}},
       {"trapezoid", "direct-transcription", {{"rule", "trapezoid"}}},
       {"multiple-shooting-rk4", "multiple-shooting", {{"integrator", "rk4"}}},
       {"single-shooting-rk4", "single-shooting", {{"integrator", "rk4"}}},

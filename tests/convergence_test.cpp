@@ -3,8 +3,12 @@
 // the state error at the knots falls as h^p with p = 1 for Euler (forward
 // and backward), 2 for trapezoid and midpoint, 4 for separated
 // Hermite-Simpson (Lobatto IIIA, whose discrete adjoint is Lobatto IIIB: an
-// order-4 pair; Hager 2000, Numer. Math. 87). The orders are computed from
-// the errors; no error is asserted.
+// order-4 pair; Hager 2000, Numer. Math. 87), and 4 for compressed
+// Hermite-Simpson too: substituting x_c = (x_k + x_{k+1})/2 + h/8 (f_k -
+// f_{k+1}) eliminates exactly the separated form's midpoint rows, so both
+// NLPs have the same solutions (state bounds and path constraints at the
+// midpoints included) and the same discrete adjoint. The orders are
+// computed from the errors; no error is asserted.
 #include "host/convergence.h"
 
 #include <cmath>
@@ -49,17 +53,17 @@ TEST_P(ConvergenceOrder, MatchesTheory) {
 
 INSTANTIATE_TEST_SUITE_P(
     Lqr, ConvergenceOrder,
-    ::testing::Values(Expected{"direct-transcription",
-                               "direct-transcription.rule=euler-forward", 1,
-                               0.2},
-                      Expected{"direct-transcription",
-                               "direct-transcription.rule=euler-backward", 1,
-                               0.2},
-                      Expected{"direct-transcription",
-                               "direct-transcription.rule=trapezoid", 2, 0.2},
-                      Expected{"direct-transcription",
-                               "direct-transcription.rule=midpoint", 2, 0.2},
-                      Expected{"hermite-simpson", "", 4, 0.3}),
+    ::testing::Values(
+        Expected{"direct-transcription",
+                 "direct-transcription.rule=euler-forward", 1, 0.2},
+        Expected{"direct-transcription",
+                 "direct-transcription.rule=euler-backward", 1, 0.2},
+        Expected{"direct-transcription", "direct-transcription.rule=trapezoid",
+                 2, 0.2},
+        Expected{"direct-transcription", "direct-transcription.rule=midpoint",
+                 2, 0.2},
+        Expected{"hermite-simpson", "", 4, 0.3},
+        Expected{"hermite-simpson", "hermite-simpson.form=compressed", 4, 0.3}),
     [](const auto& info) {
       std::string n = info.param.transcription + "_" + info.param.option;
       for (char& c : n) {

@@ -198,13 +198,23 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // relative in the differences of O(1e4) entries. Implicit multiple shooting
 // on the acrobot: at random states the Newton solve of a step fails, or
 // converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1).
+// against exact values of order 1). Compressed Hermite-Simpson on the
+// Goddard rocket: the drag is evaluated at x_c, itself a function of the
+// knot rates, so the Hessian has entries of 3e5 (1.5e4 in the separated
+// form); the differences' truncation error falls as step^2 toward the
+// exact values (0.19, 2.2e-3, 2.2e-5 at the largest entry for steps 1e-3,
+// 1e-4, 1e-5) while at step 1e-6 their rounding error eps |grad| / step
+// reaches 4e-6 on entries of order 1e-3 (3e-5 at step 1e-7).
 std::string KnownUnusableDifferences(const Case& c) {
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
-  std::string integrator;
+  std::string integrator, form;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "integrator") integrator = v;
+    if (k == "form") form = v;
+  }
+  if (t == "hermite-simpson" && form == "compressed" && p == "goddard-rocket") {
+    return "rounding error of the stiff drag through x_c(f_k, f_k+1)";
   }
   if (t == "multiple-shooting" && p == "goddard-rocket" &&
       integrator == "rk4") {
@@ -237,18 +247,25 @@ TEST_P(TranscriptionConformance, DerivativesMatchCentralDifferences) {
 // one-step rules give D / h (Euler, midpoint) and 2 D / h (trapezoid: the
 // quadratic's end slope); separated Hermite-Simpson gives 3 D / (2h) once
 // the midpoint rows hold (set here by construction), D the Simpson row.
+// Compressed Hermite-Simpson gives 3 D / (2h) at every point: its x_c is the
+// cubic's midpoint by construction, and the cubic's slope there is
+// 3 (x_b - x_a) / (2h) - (f_a + f_b) / 4, so that
+// x'(t_c) - f_c = 3 / (2h) (x_b - x_a - h/6 (f_a + 4 f_c + f_b)); its
+// Simpson rows are the first N nx rows, one block per interval.
 TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const Case& c = GetParam();
   const std::string& name = c.variant.transcription;
   double factor = 0;
   int blocks_per_interval = 1;
-  std::string rule;
+  std::string rule, form;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "rule") rule = v;
+    if (k == "form") form = v;
   }
+  const bool separated = name == "hermite-simpson" && form != "compressed";
   if (name == "hermite-simpson") {
     factor = 1.5;
-    blocks_per_interval = 2;
+    blocks_per_interval = separated ? 2 : 1;
   } else if (name == "direct-transcription") {
     factor = rule == "trapezoid" ? 2.0 : 1.0;
   } else {
@@ -258,7 +275,7 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const int nx = info.nx(), nu = info.nu(), w = nx + nu;
   std::mt19937 rng(11);
   std::vector<double> z = RandomPoint(rng);
-  if (name == "hermite-simpson") {
+  if (separated) {
     // Put every midpoint state on the cubic: x_c = (x_a + x_b)/2 + h/8 (f_a -
     // f_b).
     Trajectory tr;

@@ -1,6 +1,9 @@
-// Hermite-Simpson direct collocation, separated form (Kelly 2017, section
-// 4.2; Betts 2010, section 4.6.5; the lecture's "Direct collocation").
+// Hermite-Simpson direct collocation (Kelly 2017, section 4.2; Betts 2010,
+// section 4.6.5; the lecture's "Direct collocation"), in two forms
+// (option form): separated (here, on the collocation engine) and compressed
+// (compressed_nlp.h: the midpoint state eliminated).
 //
+// Separated form.
 // Variables: the state and control at every knot and at every interval
 // midpoint, z = (x_0, u_0, x_c0, u_c0, x_1, u_1, ..., x_N, u_N) (then t_f if
 // free): 2N + 1 points, interleaved so that the Jacobian is banded. Per
@@ -18,6 +21,7 @@
 // u_k, u_c, u_{k+1}; the dynamics are imposed at the midpoints (at the knots
 // the cubic meets f by construction).
 #include "collocation_nlp.h"
+#include "compressed_nlp.h"
 #include "trajbench/plugin.h"
 
 namespace trajbench {
@@ -70,20 +74,33 @@ class HermiteSimpson final : public TranscriptionBase {
   static PluginMeta Meta() {
     PluginMeta m;
     m.name = "hermite-simpson";
-    m.version = "1.1";
+    m.version = "1.2";
     m.description =
-        "Hermite-Simpson collocation, separated form (Kelly 2017 s.4.2); "
-        "cubic Hermite state, quadratic control; exact sparse Hessian";
+        "Hermite-Simpson collocation, separated or compressed form (Kelly "
+        "2017 s.4.2); cubic Hermite state, quadratic control; exact sparse "
+        "Hessian";
     m.capabilities = kSupportsPathConstraints | kSupportsBounds |
                      kProvidesHessian | kSupportsFreeFinalTime;
+    m.options = {{"form",
+                  OptionType::kString,
+                  "separated",
+                  "separated: midpoint states are variables with their own "
+                  "rows; compressed: x_c = (x_k + x_k+1)/2 + h/8 (f_k - "
+                  "f_k+1) substituted",
+                  {"separated", "compressed"}}};
     return m;
   }
-  explicit HermiteSimpson(const Options&) {}
+  explicit HermiteSimpson(const Options& o)
+      : compressed_(o.GetString("form") == "compressed") {}
 
  protected:
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
+    if (compressed_) {
+      return std::make_unique<hermite_simpson::CompressedNlp>(problem, grid,
+                                                              guess);
+    }
     Layout layout = SeparatedLayout(grid, problem.info().num_path > 0);
     const int N = grid.intervals();
     std::vector<int> knots;
@@ -109,6 +126,9 @@ class HermiteSimpson final : public TranscriptionBase {
     return std::make_unique<collocation::CollocationNlp>(
         problem, std::move(layout), guess, builder);
   }
+
+ private:
+  bool compressed_;
 };
 
 }  // namespace
