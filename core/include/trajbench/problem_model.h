@@ -1,7 +1,9 @@
 // OcpProblem<Model>: a Problem from a model written once, templated on the
-// scalar. Every derivative comes from forward-mode automatic differentiation
-// with Eigen's AutoDiffScalar, fixed-size: first derivatives with one level,
-// Hessians with two nested levels (forward over forward).
+// scalar. Every derivative comes from forward-mode automatic differentiation,
+// fixed-size: first derivatives with Eigen's AutoDiffScalar, Hessians with
+// SecondOrder<nz> (second_order.h: value, gradient and packed Hessian
+// propagated together; it replaced nested AutoDiffScalar, forward over
+// forward, which cost about 19 Jacobians per point Hessian).
 //
 // A model is a class with
 //
@@ -26,7 +28,8 @@
 // with Vec<S, n> = Eigen::Matrix<S, n, 1>. Write the math with unqualified
 // sin, cos, exp, sqrt, tanh, atan2 (found by ADL for the AD types; add
 // `using std::sin;` etc.). Avoid pow() and abs() on the scalar: Eigen's
-// nested AutoDiffScalar lacks them; write x * x, or use smooth forms.
+// AutoDiffScalar (first derivatives) lacks pow; write x * x, or use smooth
+// forms.
 //
 // Every non-finite result is an evaluation error, with a message that names
 // the function, the problem and the time.
@@ -41,6 +44,7 @@
 #include "trajbench/options.h"
 #include "trajbench/plugin_meta.h"
 #include "trajbench/problem.h"
+#include "trajbench/second_order.h"
 
 namespace trajbench {
 
@@ -192,23 +196,23 @@ class OcpProblem final : public Problem {
     return Guard(
         "point Hessian", t,
         [&] {
-          Vec<AD2, kNz> z = Seed2<kNz>([&](int j) {
-            return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-          });
-          Vec<AD2, kNx> xs = z.template head<kNx>();
-          Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
-          const AD2& ts = z(kNz - 1);
-          AD2 s = AD2(0.0);
+          Vec<AD2, kNx> xs;
+          Vec<AD2, kNu> us;
+          for (int j = 0; j < kNx; ++j) xs(j) = AD2::Variable(x[j], j);
+          for (int j = 0; j < kNu; ++j) us(j) = AD2::Variable(u[j], kNx + j);
+          const AD2 ts = AD2::Variable(t, kNz - 1);
+          AD2 s;
           Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
           for (int r = 0; r < kNx; ++r) {
             if (mu[r] != 0.0) s += mu[r] * f(r);
           }
           if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
           if constexpr (kNc > 0) {
-            if (nu == nullptr) return Unpack<kNz>(s, hess);
-            Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
-            for (int r = 0; r < kNc; ++r) {
-              if (nu[r] != 0.0) s += nu[r] * c(r);
+            if (nu != nullptr) {
+              Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
+              for (int r = 0; r < kNc; ++r) {
+                if (nu[r] != 0.0) s += nu[r] * c(r);
+              }
             }
           }
           Unpack<kNz>(s, hess);
@@ -222,12 +226,10 @@ class OcpProblem final : public Problem {
     return Guard(
         "terminal Hessian", tf,
         [&] {
-          using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
-          using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
-          Vec<Outer, kNt> z =
-              Seed2<kNt>([&](int j) { return j < kNx ? xf[j] : tf; });
-          Outer phi = w * model_.TerminalCost(
-                              z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
+          using T2 = SecondOrder<kNt>;
+          Vec<T2, kNx> xs;
+          for (int j = 0; j < kNx; ++j) xs(j) = T2::Variable(xf[j], j);
+          T2 phi = w * model_.TerminalCost(T2::Variable(tf, kNx), xs);
           Unpack<kNt>(phi, hess);
         },
         hess, kNt * kNt, nullptr, 0);
@@ -255,7 +257,7 @@ class OcpProblem final : public Problem {
 
  private:
   using AD1 = Eigen::AutoDiffScalar<Vec<double, kNz>>;
-  using AD2 = Eigen::AutoDiffScalar<Vec<AD1, kNz>>;
+  using AD2 = SecondOrder<kNz>;
 
   static Vec<double, kNx> MapX(const double* x) {
     return Eigen::Map<const Vec<double, kNx>>(x);
@@ -278,31 +280,11 @@ class OcpProblem final : public Problem {
     return z;
   }
 
-  // Second-order seed: value (v_j, e_j), first derivatives (e_j, 0).
-  template <int n, class Value>
-  static auto Seed2(Value value) {
-    using Inner = Eigen::AutoDiffScalar<Vec<double, n>>;
-    using Outer = Eigen::AutoDiffScalar<Vec<Inner, n>>;
-    Vec<Outer, n> z;
-    for (int j = 0; j < n; ++j) {
-      z(j).value() = Inner(value(j), n, j);
-      z(j).derivatives().resize(n);
-      for (int k = 0; k < n; ++k) {
-        z(j).derivatives()(k) =
-            Inner(j == k ? 1.0 : 0.0, Vec<double, n>::Zero());
-      }
-    }
-    return z;
-  }
-
-  template <int n, class Outer>
-  static void Unpack(const Outer& s, double* hess) {
+  // The full column-major Hessian from the packed lower triangle.
+  template <int n>
+  static void Unpack(const SecondOrder<n>& s, double* hess) {
     for (int k = 0; k < n; ++k) {
-      const auto& dk = s.derivatives()(k).derivatives();
-      for (int j = 0; j < n; ++j) {
-        // A term that does not depend on z leaves an empty derivative.
-        hess[k * n + j] = dk.size() == n ? dk(j) : 0.0;
-      }
+      for (int j = 0; j < n; ++j) hess[k * n + j] = s.Hessian(j, k);
     }
   }
 
