@@ -13,18 +13,30 @@
 // The functions the models use are overloaded in this namespace (found by
 // ADL after `using std::sin;`): sin cos tan exp log sqrt tanh sinh cosh atan
 // asin acos atan2 hypot abs fabs pow(u, double).
+//
+// Structure. Each scalar also carries the set of inputs it depends on (a
+// bit mask, structural: the union of its operands' sets), and the gradient
+// and Hessian are zero outside it. The outer products g_u g_v^T, the part of
+// a product or a function that does not vectorize, run over that set only:
+// model expressions mostly depend on few of the n inputs (cart-pole's
+// accelerations on q, q' and u of the 6). With n > 64 every input counts.
 #ifndef TRAJBENCH_SECOND_ORDER_H_
 #define TRAJBENCH_SECOND_ORDER_H_
 
 #include <Eigen/Core>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace trajbench {
 
 template <int n>
 struct SecondOrder {
   static constexpr int kTri = n * (n + 1) / 2;
+  using Mask = std::uint64_t;
+  static constexpr bool kMasked = n <= 64;
   double v = 0.0;
+  Mask m = 0;  // Inputs this scalar depends on.
   double g[n] = {};
   double h[kTri] = {};  // h[i (i + 1) / 2 + j] = d2/dz_i dz_j, j <= i.
 
@@ -34,6 +46,7 @@ struct SecondOrder {
   static SecondOrder Variable(double value, int index) {
     SecondOrder s(value);
     s.g[index] = 1.0;
+    s.m = Mask{1} << (kMasked ? index : 0);
     return s;
   }
   double value() const { return v; }
@@ -44,12 +57,14 @@ struct SecondOrder {
 
   SecondOrder& operator+=(const SecondOrder& b) {
     v += b.v;
+    m |= b.m;
     for (int i = 0; i < n; ++i) g[i] += b.g[i];
     for (int k = 0; k < kTri; ++k) h[k] += b.h[k];
     return *this;
   }
   SecondOrder& operator-=(const SecondOrder& b) {
     v -= b.v;
+    m |= b.m;
     for (int i = 0; i < n; ++i) g[i] -= b.g[i];
     for (int k = 0; k < kTri; ++k) h[k] -= b.h[k];
     return *this;
@@ -82,6 +97,7 @@ struct SecondOrder {
   friend SecondOrder operator-(const SecondOrder& a) {
     SecondOrder r;
     r.v = -a.v;
+    r.m = a.m;
     for (int i = 0; i < n; ++i) r.g[i] = -a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = -a.h[k];
     return r;
@@ -111,12 +127,18 @@ struct SecondOrder {
   friend SecondOrder operator*(const SecondOrder& a, const SecondOrder& b) {
     SecondOrder r;
     r.v = a.v * b.v;
+    r.m = a.m | b.m;
     for (int i = 0; i < n; ++i) r.g[i] = a.v * b.g[i] + b.v * a.g[i];
-    int k = 0;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j <= i; ++j, ++k) {
-        r.h[k] =
-            a.v * b.h[k] + b.v * a.h[k] + a.g[i] * b.g[j] + a.g[j] * b.g[i];
+    for (int k = 0; k < kTri; ++k) r.h[k] = a.v * b.h[k] + b.v * a.h[k];
+    if (a.m == 0 || b.m == 0) return r;  // A constant factor.
+    int idx[n];
+    const int c = Indices(r.m, idx);
+    for (int p = 0; p < c; ++p) {
+      const int i = idx[p];
+      double* hi = r.h + i * (i + 1) / 2;
+      for (int q = 0; q <= p; ++q) {
+        const int j = idx[q];
+        hi[j] += a.g[i] * b.g[j] + a.g[j] * b.g[i];
       }
     }
     return r;
@@ -130,11 +152,16 @@ struct SecondOrder {
                            double f2) {
     SecondOrder r;
     r.v = f0;
+    r.m = a.m;
     for (int i = 0; i < n; ++i) r.g[i] = f1 * a.g[i];
-    int k = 0;
-    for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < kTri; ++k) r.h[k] = f1 * a.h[k];
+    int idx[n];
+    const int c = Indices(r.m, idx);
+    for (int p = 0; p < c; ++p) {
+      const int i = idx[p];
       const double gi = f2 * a.g[i];
-      for (int j = 0; j <= i; ++j, ++k) r.h[k] = f1 * a.h[k] + gi * a.g[j];
+      double* hi = r.h + i * (i + 1) / 2;
+      for (int q = 0; q <= p; ++q) hi[idx[q]] += gi * a.g[idx[q]];
     }
     return r;
   }
@@ -144,16 +171,34 @@ struct SecondOrder {
                             double fab, double fbb) {
     SecondOrder r;
     r.v = f0;
+    r.m = a.m | b.m;
     for (int i = 0; i < n; ++i) r.g[i] = fa * a.g[i] + fb * b.g[i];
-    int k = 0;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j <= i; ++j, ++k) {
-        r.h[k] = fa * a.h[k] + fb * b.h[k] + faa * a.g[i] * a.g[j] +
+    for (int k = 0; k < kTri; ++k) r.h[k] = fa * a.h[k] + fb * b.h[k];
+    int idx[n];
+    const int c = Indices(r.m, idx);
+    for (int p = 0; p < c; ++p) {
+      const int i = idx[p];
+      double* hi = r.h + i * (i + 1) / 2;
+      for (int q = 0; q <= p; ++q) {
+        const int j = idx[q];
+        hi[j] += faa * a.g[i] * a.g[j] +
                  fab * (a.g[i] * b.g[j] + a.g[j] * b.g[i]) +
                  fbb * b.g[i] * b.g[j];
       }
     }
     return r;
+  }
+
+  // The inputs in `mask`, increasing, into idx; returns their number.
+  static int Indices(Mask mask, int* idx) {
+    if constexpr (!kMasked) {
+      for (int i = 0; i < n; ++i) idx[i] = i;
+      return n;
+    } else {
+      int c = 0;
+      for (; mask != 0; mask &= mask - 1) idx[c++] = std::countr_zero(mask);
+      return c;
+    }
   }
 
   friend bool operator<(const SecondOrder& a, const SecondOrder& b) {

@@ -127,6 +127,22 @@ CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
     hess_tt_offset_ = offset++;
   }
   dims_.nnz_hess = offset;
+  site_diag_.assign(2 * S, -1);
+  site_cross_.assign(S, -1);
+  site_t_.assign(2 * S, -1);
+  for (int s = 0; s < S; ++s) {
+    const Site& site = layout_.sites[s];
+    const int pts[2] = {site.p0, site.p1};
+    for (int a = 0; a < 2; ++a) {
+      if (pts[a] < 0) continue;
+      site_diag_[2 * s + a] = HessOffset(pts[a], pts[a]);
+      if (free_) site_t_[2 * s + a] = hess_t_offsets_.at(pts[a]);
+    }
+    if (site.p1 >= 0) {
+      site_cross_[s] = HessOffset(std::max(site.p0, site.p1),
+                                  std::min(site.p0, site.p1));
+    }
+  }
 
   // Workspace.
   y_.resize(S * w_);
@@ -443,7 +459,7 @@ EvalStatus CollocationNlp::EvalHessian(const double* z, double sigma,
     const double as[2] = {site.a0, site.a1};
     for (int a = 0; a < 2; ++a) {
       if (pts[a] < 0) continue;
-      const int off = HessOffset(pts[a], pts[a]);
+      const int off = site_diag_[2 * s + a];
       const double aa = as[a] * as[a];
       int e = off;
       for (int r = 0; r < w_; ++r) {
@@ -451,10 +467,7 @@ EvalStatus CollocationNlp::EvalHessian(const double* z, double sigma,
       }
     }
     if (site.p1 >= 0) {
-      const bool first_hi = site.p0 > site.p1;
-      const int hi = first_hi ? site.p0 : site.p1,
-                lo = first_hi ? site.p1 : site.p0;
-      const int off = HessOffset(hi, lo);
+      const int off = site_cross_[s];
       const double ab = site.a0 * site.a1;
       for (int r = 0; r < w_; ++r) {
         for (int c = 0; c < w_; ++c) v[off + r * w_ + c] += ab * H(r, c);
@@ -468,7 +481,7 @@ EvalStatus CollocationNlp::EvalHessian(const double* z, double sigma,
       for (int i = 0; i < nx_; ++i) psi_t += mu[i] * J[i * nz_ + w_];
       for (int a = 0; a < 2; ++a) {
         if (pts[a] < 0) continue;
-        const int off = hess_t_offsets_.at(pts[a]);
+        const int off = site_t_[2 * s + a];
         for (int j = 0; j < w_; ++j) {
           double psi_y = wl * lgrad_[s * nz_ + j];
           for (int i = 0; i < nx_; ++i) psi_y += mu[i] * J[i * nz_ + j];

@@ -142,6 +142,10 @@ class CollocationNlp final : public TranscribedNlp {
   std::vector<int> hess_t_points_;     // Points with a t_f-row block.
   std::map<int, int> hess_t_offsets_;  // Point -> offset of its w entries.
   int hess_tt_offset_ = -1;
+  // Per site, the offsets its Hessian goes to (looked up once, not per
+  // evaluation): the diagonal blocks of p0 and p1, the (p_hi, p_lo) block,
+  // and the t_f rows of p0 and p1 (-1 where there is none).
+  std::vector<int> site_diag_, site_cross_, site_t_;
   // Workspace, allocated once.
   std::vector<double> y_, ts_, f_, fjac_, l_, lgrad_, c_, cjac_, h_, th_, tg_,
       m_, psi_;
