@@ -139,8 +139,8 @@ CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
       if (free_) site_t_[2 * s + a] = hess_t_offsets_.at(pts[a]);
     }
     if (site.p1 >= 0) {
-      site_cross_[s] = HessOffset(std::max(site.p0, site.p1),
-                                  std::min(site.p0, site.p1));
+      site_cross_[s] =
+          HessOffset(std::max(site.p0, site.p1), std::min(site.p0, site.p1));
     }
   }
 
