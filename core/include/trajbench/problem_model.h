@@ -204,14 +204,14 @@ class OcpProblem final : public Problem {
           AD2 s;
           Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
           for (int r = 0; r < kNx; ++r) {
-            if (mu[r] != 0.0) s += mu[r] * f(r);
+            if (mu[r] != 0.0) s.AddScaled(mu[r], f(r));
           }
-          if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
+          if (w != 0.0) s.AddScaled(w, model_.RunningCost(ts, xs, us));
           if constexpr (kNc > 0) {
             if (nu != nullptr) {
               Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
               for (int r = 0; r < kNc; ++r) {
-                if (nu[r] != 0.0) s += nu[r] * c(r);
+                if (nu[r] != 0.0) s.AddScaled(nu[r], c(r));
               }
             }
           }

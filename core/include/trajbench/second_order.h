@@ -69,6 +69,14 @@ struct SecondOrder {
     for (int k = 0; k < kTri; ++k) h[k] -= b.h[k];
     return *this;
   }
+  // *this += c * b, without the temporary.
+  SecondOrder& AddScaled(double c, const SecondOrder& b) {
+    v += c * b.v;
+    m |= b.m;
+    for (int i = 0; i < n; ++i) g[i] += c * b.g[i];
+    for (int k = 0; k < kTri; ++k) h[k] += c * b.h[k];
+    return *this;
+  }
   SecondOrder& operator+=(double b) {
     v += b;
     return *this;
