@@ -29,6 +29,7 @@ trajbench_add_plugin(test_problems
 
 add_executable(trajbench_tests
   derivative_test.cpp
+  second_order_test.cpp
   hermite_simpson_test.cpp
   loader_test.cpp
   options_test.cpp
@@ -37,7 +38,8 @@ add_executable(trajbench_tests
   transcription_conformance_test.cpp
   free_final_time_test.cpp
   convergence_test.cpp
-  suite_test.cpp)
+  suite_test.cpp
+  initializer_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
                       GTest::gtest_main)

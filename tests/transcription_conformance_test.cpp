@@ -6,11 +6,25 @@
 // the trajectory's defect at its constraint points against the NLP's
 // constraint values.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <random>
 
 #include "test_util.h"
 #include "trajbench/derivative_check.h"
+
+// Every heap allocation of the process goes through malloc (operator new,
+// Eigen's aligned_malloc), here counted while g_counting is set: the NLP
+// contract (nlp.h) is that evaluations allocate nothing. glibc's own entry
+// point does the work.
+extern "C" void* __libc_malloc(std::size_t);
+static std::atomic<long> g_allocations{0};
+static std::atomic<bool> g_counting{false};
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_malloc(n);
+}
 
 namespace trajbench {
 namespace {
@@ -49,6 +63,15 @@ std::vector<Variant> AllVariants() {
       partial = next;
     }
     out.insert(out.end(), partial.begin(), partial.end());
+    // Several steps per interval, where a transcription has them (the
+    // shooting integrators' substeps chain stages across steps).
+    bool substeps = false;
+    for (const OptionSpec& o : p.options) substeps |= o.name == "substeps";
+    if (!substeps) continue;
+    for (Variant v : partial) {
+      v.options.emplace_back("substeps", "3");
+      out.push_back(v);
+    }
   }
   return out;
 }
@@ -194,31 +217,51 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // Cells whose central differences are unusable at random points, found
 // when the problem library grew (branch problems); the transcriptions'
 // owners decide. Multiple shooting with RK4 on the Goddard rocket: the
-// stiff drag exp(-500 (h - 1)) leaves rounding errors of 1e-6..3e-6
-// relative in the differences of O(1e4) entries. Implicit multiple shooting
+// stiff drag exp(-500 (h - 1)) makes the differences truncation-dominated,
+// not rounding-limited: at the failing points the Hessian's error falls as
+// h^2 (one point: 4.2e-2, 4.3e-4, 4.3e-6 at steps 1e-4, 1e-5 and the
+// default 1e-6, 1.4e-7 at 1e-7). Richardson extrapolation of the
+// differences passes this cell but takes rounding-limited ones (single
+// shooting, euler-forward, acrobot) above 1e-6: an adaptive step per
+// column, balancing the two, is the fix. Implicit multiple shooting
 // on the acrobot: at random states the Newton solve of a step fails, or
 // converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1). The marionette (branch mari), whose
-// fastest spring mode has omega_max = 2 sqrt(k / m) = 200 rad/s, on this
-// 6-interval grid of T = 2 s (steps 0.06..0.5 s, h omega_max = 12..100):
-// multiple shooting with RK4 is far outside RK4's stability interval
-// (h omega <= 2.8), each segment amplifies the rounding of its stages by
-// (h omega)^4 / 24 and the differences of O(1e4) entries carry errors of
-// 1e-6..4e-6 relative, as for the Goddard rocket (the scale-aware measure
-// sees only |G_i|, not the rounding amplified inside the segment); with
-// implicit midpoint, Newton's method from the explicit guess k = f(x) (off
-// by a factor h omega) converges to another root at perturbed points
-// (differences of 762 against exact values of 1.7); single shooting with
-// backward Euler fails an evaluation while differencing: the default
-// Newton tolerance 1e-12 (1 + |k|) is below the attainable residual,
-// about cond(I - h J) eps |f|, cond up to h 4k/m = 2e4 here.
-
+// against exact values of order 1). Compressed Hermite-Simpson on the
+// Goddard rocket: the drag is evaluated at x_c, itself a function of the
+// knot rates, so the Hessian has entries of 3e5 (1.5e4 in the separated
+// form); the differences' truncation error falls as step^2 toward the
+// exact values (0.19, 2.2e-3, 2.2e-5 at the largest entry for steps 1e-3,
+// 1e-4, 1e-5) while at step 1e-6 their rounding error eps |grad| / step
+// reaches 4e-6 on entries of order 1e-3 (3e-5 at step 1e-7).
+// For the implicit acrobot cells, tried (branch shoot): halving the
+// Newton step until ||r||_inf decreases passes these cells, but backward
+// Euler on the Goddard rocket then stalls within newton_max_iterations;
+// Deuflhard's natural monotonicity test keeps the rocket and fails the
+// acrobot again.
+// The marionette (branch mari), whose fastest spring mode has omega_max =
+// 2 sqrt(k / m) = 200 rad/s, on this 6-interval grid of T = 2 s (steps
+// 0.06..0.5 s, h omega_max = 12..100): multiple shooting with RK4 is far
+// outside RK4's stability interval (h omega <= 2.8), each segment
+// amplifies the rounding of its stages by (h omega)^4 / 24 and the
+// differences of O(1e4) entries carry errors of 1e-6..4e-6 relative (the
+// scale-aware measure sees |G_i|, not the rounding amplified inside the
+// segment); with implicit midpoint, Newton's method from the explicit
+// guess k = f(x) (off by a factor h omega) converges to another root at
+// perturbed points (differences of 762 against exact values of 1.7);
+// single shooting with backward Euler fails an evaluation while
+// differencing: the default Newton tolerance 1e-12 (1 + |k|) is below the
+// attainable residual, about cond(I - h J) eps |f| with cond up to h 4k/m
+// = 2e4 here (with newton_tolerance 1e-9 both of its cells pass).
 std::string KnownUnusableDifferences(const Case& c) {
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
-  std::string integrator;
+  std::string integrator, form;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "integrator") integrator = v;
+    if (k == "form") form = v;
+  }
+  if (t == "hermite-simpson" && form == "compressed" && p == "goddard-rocket") {
+    return "rounding error of the stiff drag through x_c(f_k, f_k+1)";
   }
   if (t == "multiple-shooting" && p == "goddard-rocket" &&
       integrator == "rk4") {
@@ -237,6 +280,19 @@ std::string KnownUnusableDifferences(const Case& c) {
   if (t == "multiple-shooting" && p == "acrobot-swingup" &&
       (integrator == "euler-backward" || integrator == "implicit-midpoint")) {
     return "Newton solves of implicit steps fail or jump at random states";
+  }
+  // Three substeps per interval (18 steps over the horizon) on the two
+  // problems whose simulations from random controls are violent: the
+  // central differences of the Hessian (differences of differentiated
+  // gradients) are truncation-dominated there. Measured at the failing
+  // points with steps 1e-3 .. 1e-6 the difference approaches the exact
+  // value as h^2 (errors 0.83, 4.6e-2, 4.9e-4, 4.9e-6 on the acrobot; 3.8e-2,
+  // 3.8e-4, 3.8e-6, 5.8e-8 on the rocket) and rounding takes over below;
+  // at one rocket point the Jacobian itself is of order 1e8.
+  bool substeps = false;
+  for (const auto& [k, v] : c.variant.options) substeps |= k == "substeps";
+  if (substeps && (p == "goddard-rocket" || p == "acrobot-swingup")) {
+    return "central differences truncation-dominated with substeps";
   }
   return "";
 }
@@ -261,18 +317,25 @@ TEST_P(TranscriptionConformance, DerivativesMatchCentralDifferences) {
 // one-step rules give D / h (Euler, midpoint) and 2 D / h (trapezoid: the
 // quadratic's end slope); separated Hermite-Simpson gives 3 D / (2h) once
 // the midpoint rows hold (set here by construction), D the Simpson row.
+// Compressed Hermite-Simpson gives 3 D / (2h) at every point: its x_c is the
+// cubic's midpoint by construction, and the cubic's slope there is
+// 3 (x_b - x_a) / (2h) - (f_a + f_b) / 4, so that
+// x'(t_c) - f_c = 3 / (2h) (x_b - x_a - h/6 (f_a + 4 f_c + f_b)); its
+// Simpson rows are the first N nx rows, one block per interval.
 TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const Case& c = GetParam();
   const std::string& name = c.variant.transcription;
   double factor = 0;
   int blocks_per_interval = 1;
-  std::string rule;
+  std::string rule, form;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "rule") rule = v;
+    if (k == "form") form = v;
   }
+  const bool separated = name == "hermite-simpson" && form != "compressed";
   if (name == "hermite-simpson") {
     factor = 1.5;
-    blocks_per_interval = 2;
+    blocks_per_interval = separated ? 2 : 1;
   } else if (name == "direct-transcription") {
     factor = rule == "trapezoid" ? 2.0 : 1.0;
   } else {
@@ -282,7 +345,7 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const int nx = info.nx(), nu = info.nu(), w = nx + nu;
   std::mt19937 rng(11);
   std::vector<double> z = RandomPoint(rng);
-  if (name == "hermite-simpson") {
+  if (separated) {
     // Put every midpoint state on the cubic: x_c = (x_a + x_b)/2 + h/8 (f_a -
     // f_b).
     Trajectory tr;
@@ -315,6 +378,34 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
           << "interval " << j << ", state " << i;
     }
   }
+}
+
+// f, grad f, g, the Jacobian and the Hessian at two points in turn (so that
+// the shooting methods simulate every time), twice, without one heap
+// allocation: every buffer is sized when the NLP is built.
+TEST_P(TranscriptionConformance, EvaluationsDoNotAllocate) {
+  const NlpDims d = nlp_->dims();
+  std::mt19937 rng(5);
+  std::vector<double> z1 = EvaluablePoint(rng), z2 = EvaluablePoint(rng);
+  std::vector<double> g(d.m), grad(d.n), jac(d.nnz_jac), hess(d.nnz_hess),
+      lambda(d.m, 0.3);
+  double f;
+  auto all = [&](const std::vector<double>& z) {
+    nlp_->EvalF(z.data(), &f);
+    nlp_->EvalGradF(z.data(), grad.data());
+    nlp_->EvalG(z.data(), g.data());
+    nlp_->EvalJacobian(z.data(), jac.data());
+    if (nlp_->has_hessian())
+      nlp_->EvalHessian(z.data(), 1.0, lambda.data(), hess.data());
+  };
+  const long before = g_allocations.load();
+  g_counting = true;
+  for (int round = 0; round < 2; ++round) {
+    all(z1);
+    all(z2);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 std::vector<Case> AllCases() {

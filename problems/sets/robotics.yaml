@@ -2,7 +2,8 @@ name: robotics
 description: >-
   Underactuated swing-ups and the lecture's robots (problems.md A1, A2, A3,
   12, 13, 14, 16a): the arm toss and its landing variant, the kinematic car
-  with and without a steering bound, the Dubins car, the marionette.
+  with and without a steering bound, the Dubins car, the marionette; and
+  the obstacle problems car-maze and arm-obstacle (problems.md B).
 problems:
   - problem: cartpole
     intervals: 50
@@ -22,5 +23,9 @@ problems:
     params: {steer_limit: 0.78539816339744831}   # |s| <= pi/4
   - problem: dubins-car
     intervals: 40
-  - problem: marionette
-    intervals: 50                     # the reference's grid; ~20 s with hermite-simpson + ipopt
+  - problem: car-maze          # obstacle problems: the initial-guess study
+    intervals: 80
+  - problem: arm-obstacle
+    intervals: 50
+  - problem: marionette        # the reference's grid; ~20 s with hermite-simpson + ipopt
+    intervals: 50

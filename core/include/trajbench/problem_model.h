@@ -1,7 +1,9 @@
 // OcpProblem<Model>: a Problem from a model written once, templated on the
-// scalar. Every derivative comes from forward-mode automatic differentiation
-// with Eigen's AutoDiffScalar, fixed-size: first derivatives with one level,
-// Hessians with two nested levels (forward over forward).
+// scalar. Every derivative comes from forward-mode automatic differentiation,
+// fixed-size: first derivatives with Eigen's AutoDiffScalar, Hessians with
+// SecondOrder<nz> (second_order.h: value, gradient and packed Hessian
+// propagated together; it replaced nested AutoDiffScalar, forward over
+// forward, which cost about 19 Jacobians per point Hessian).
 //
 // A model is a class with
 //
@@ -32,16 +34,17 @@
 // with Vec<S, n> = Eigen::Matrix<S, n, 1>. Write the math with unqualified
 // sin, cos, exp, sqrt, tanh, atan2 (found by ADL for the AD types; add
 // `using std::sin;` etc.). Avoid pow() and abs() on the scalar: Eigen's
-// nested AutoDiffScalar lacks them; write x * x, or use smooth forms.
+// AutoDiffScalar (first derivatives) lacks pow; write x * x, or use smooth
+// forms.
 //
-// The Hessian hooks replace the dense nested AD, whose cost and stack grow
-// as nz^2 per operation (Vec<AD2, 45> alone is 760 KB): h.z(j) is entry j
+// The Hessian hooks replace the dense SecondOrder<nz>, whose size and cost
+// grow as nz^2 per scalar (SecondOrder<45> is 8.6 KB, a state vector of
+// them 390 KB, past Eigen's stack limit): h.z(j) is entry j
 // of the point (z = (x, u, t), or (x_f, t_f)), and
 //   h.Add(std::array<int, n>{j_1, ..., j_n}, term)
 // adds the Hessian of term(y), a generic lambda of y = (z_{j_1}, ...,
-// z_{j_n}) (distinct indices), by nested AD of size n; it must return
-// ScalarOf<decltype(y)> (an Eigen expression returned as `auto` refers to
-// the lambda's temporaries). Terms that are linear in z need not be added. The
+// z_{j_n}) (distinct indices), by SecondOrder<n>; it returns
+// ScalarOf<decltype(y)>. Terms that are linear in z need not be added. The
 // derivative checks compare the result with differences of the AD gradients, as
 // for every problem.
 //
@@ -61,6 +64,7 @@
 #include "trajbench/options.h"
 #include "trajbench/plugin_meta.h"
 #include "trajbench/problem.h"
+#include "trajbench/second_order.h"
 
 namespace trajbench {
 
@@ -84,35 +88,6 @@ constexpr int PathCount() {
   }
 }
 
-// Second-order seed of n variables: value (v_j, e_j), first derivatives
-// (e_j, 0).
-template <int n, class Value>
-auto Seed2(Value value) {
-  using Inner = Eigen::AutoDiffScalar<Eigen::Matrix<double, n, 1>>;
-  using Outer = Eigen::AutoDiffScalar<Eigen::Matrix<Inner, n, 1>>;
-  Eigen::Matrix<Outer, n, 1> z;
-  for (int j = 0; j < n; ++j) {
-    z(j).value() = Inner(value(j), n, j);
-    z(j).derivatives().resize(n);
-    for (int k = 0; k < n; ++k) {
-      z(j).derivatives()(k) =
-          Inner(j == k ? 1.0 : 0.0, Eigen::Matrix<double, n, 1>::Zero());
-    }
-  }
-  return z;
-}
-
-// d2 s / dy_k dy_j of a nested AD result s, as out(k, j).
-template <int n, class Outer, class Out>
-void Unpack2(const Outer& s, Out&& out) {
-  for (int k = 0; k < n; ++k) {
-    const auto& dk = s.derivatives()(k).derivatives();
-    for (int j = 0; j < n; ++j) {
-      // A term that does not depend on z leaves an empty derivative.
-      out(k, j, dk.size() == n ? dk(j) : 0.0);
-    }
-  }
-}
 }  // namespace internal
 
 // The accumulator of the Hessian hooks (see above): a dense, column-major
@@ -129,11 +104,15 @@ class HessianTerms {
   template <std::size_t n, class Term>
   void Add(const std::array<int, n>& index, Term&& term) {
     constexpr int m = static_cast<int>(n);
-    auto y = internal::Seed2<m>([&](int j) { return z_[index[j]]; });
-    const ScalarOf<decltype(y)> s = term(y);
-    internal::Unpack2<m>(s, [&](int k, int j, double v) {
-      hess_[index[k] * size + index[j]] += v;
-    });
+    using T2 = SecondOrder<m>;
+    Vec<T2, m> y;
+    for (int j = 0; j < m; ++j) y(j) = T2::Variable(z_[index[j]], j);
+    const T2 s = term(y);
+    for (int k = 0; k < m; ++k) {
+      for (int j = 0; j < m; ++j) {
+        hess_[index[k] * size + index[j]] += s.Hessian(j, k);
+      }
+    }
   }
 
  private:
@@ -283,23 +262,23 @@ class OcpProblem final : public Problem {
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
-            Vec<AD2, kNz> z = internal::Seed2<kNz>([&](int j) {
-              return j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-            });
-            Vec<AD2, kNx> xs = z.template head<kNx>();
-            Vec<AD2, kNu> us = z.template segment<kNu>(kNx);
-            const AD2& ts = z(kNz - 1);
-            AD2 s = AD2(0.0);
+            Vec<AD2, kNx> xs;
+            Vec<AD2, kNu> us;
+            for (int j = 0; j < kNx; ++j) xs(j) = AD2::Variable(x[j], j);
+            for (int j = 0; j < kNu; ++j) us(j) = AD2::Variable(u[j], kNx + j);
+            const AD2 ts = AD2::Variable(t, kNz - 1);
+            AD2 s;
             Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
             for (int r = 0; r < kNx; ++r) {
-              if (mu[r] != 0.0) s += mu[r] * f(r);
+              if (mu[r] != 0.0) s.AddScaled(mu[r], f(r));
             }
-            if (w != 0.0) s += w * model_.RunningCost(ts, xs, us);
+            if (w != 0.0) s.AddScaled(w, model_.RunningCost(ts, xs, us));
             if constexpr (kNc > 0) {
-              if (nu == nullptr) return Unpack<kNz>(s, hess);
-              Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
-              for (int r = 0; r < kNc; ++r) {
-                if (nu[r] != 0.0) s += nu[r] * c(r);
+              if (nu != nullptr) {
+                Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
+                for (int r = 0; r < kNc; ++r) {
+                  if (nu[r] != 0.0) s.AddScaled(nu[r], c(r));
+                }
               }
             }
             Unpack<kNz>(s, hess);
@@ -322,13 +301,10 @@ class OcpProblem final : public Problem {
             HessianTerms<kNt> h(z, hess);
             model_.TerminalHessian(h, w);
           } else {
-            using Inner = Eigen::AutoDiffScalar<Vec<double, kNt>>;
-            using Outer = Eigen::AutoDiffScalar<Vec<Inner, kNt>>;
-            Vec<Outer, kNt> z = internal::Seed2<kNt>(
-                [&](int j) { return j < kNx ? xf[j] : tf; });
-            Outer phi =
-                w * model_.TerminalCost(
-                        z(kNx), Vec<Outer, kNx>(z.template head<kNx>()));
+            using T2 = SecondOrder<kNt>;
+            Vec<T2, kNx> xs;
+            for (int j = 0; j < kNx; ++j) xs(j) = T2::Variable(xf[j], j);
+            T2 phi = w * model_.TerminalCost(T2::Variable(tf, kNx), xs);
             Unpack<kNt>(phi, hess);
           }
         },
@@ -357,7 +333,7 @@ class OcpProblem final : public Problem {
 
  private:
   using AD1 = Eigen::AutoDiffScalar<Vec<double, kNz>>;
-  using AD2 = Eigen::AutoDiffScalar<Vec<AD1, kNz>>;
+  using AD2 = SecondOrder<kNz>;
 
   static Vec<double, kNx> MapX(const double* x) {
     return Eigen::Map<const Vec<double, kNx>>(x);
@@ -380,10 +356,12 @@ class OcpProblem final : public Problem {
     return z;
   }
 
-  template <int n, class Outer>
-  static void Unpack(const Outer& s, double* hess) {
-    internal::Unpack2<n>(s,
-                         [&](int k, int j, double v) { hess[k * n + j] = v; });
+  // The full column-major Hessian from the packed lower triangle.
+  template <int n>
+  static void Unpack(const SecondOrder<n>& s, double* hess) {
+    for (int k = 0; k < n; ++k) {
+      for (int j = 0; j < n; ++j) hess[k * n + j] = s.Hessian(j, k);
+    }
   }
 
   // Runs `body`, then checks the outputs for NaN/Inf.
