@@ -49,6 +49,15 @@ std::vector<Variant> AllVariants() {
       partial = next;
     }
     out.insert(out.end(), partial.begin(), partial.end());
+    // Several steps per interval, where a transcription has them (the
+    // shooting integrators' substeps chain stages across steps).
+    bool substeps = false;
+    for (const OptionSpec& o : p.options) substeps |= o.name == "substeps";
+    if (!substeps) continue;
+    for (Variant v : partial) {
+      v.options.emplace_back("substeps", "3");
+      out.push_back(v);
+    }
   }
   return out;
 }
@@ -213,6 +222,19 @@ std::string KnownUnusableDifferences(const Case& c) {
   if (t == "multiple-shooting" && p == "acrobot-swingup" &&
       (integrator == "euler-backward" || integrator == "implicit-midpoint")) {
     return "Newton solves of implicit steps fail or jump at random states";
+  }
+  // Three substeps per interval (18 steps over the horizon) on the two
+  // problems whose simulations from random controls are violent: the
+  // central differences of the Hessian (differences of differentiated
+  // gradients) are truncation-dominated there. Measured at the failing
+  // points with steps 1e-3 .. 1e-6 the difference approaches the exact
+  // value as h^2 (errors 0.83, 4.6e-2, 4.9e-4, 4.9e-6 on the acrobot; 3.8e-2,
+  // 3.8e-4, 3.8e-6, 5.8e-8 on the rocket) and rounding takes over below;
+  // at one rocket point the Jacobian itself is of order 1e8.
+  bool substeps = false;
+  for (const auto& [k, v] : c.variant.options) substeps |= k == "substeps";
+  if (substeps && (p == "goddard-rocket" || p == "acrobot-swingup")) {
+    return "central differences truncation-dominated with substeps";
   }
   return "";
 }

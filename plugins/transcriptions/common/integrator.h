@@ -18,6 +18,15 @@
 // Implicit-stage sensitivities come from the implicit function theorem,
 // (I - h a J_x) dk = J_x dx + J_u du + J_t dt.
 //
+// Second derivatives (Hessian): the Hessian with respect to q of
+// weight^T x(t_b) + cost_weight * cost, by a second-order adjoint
+// (forward-over-reverse, Griewank and Walther, "Evaluating Derivatives",
+// 2nd ed., ch. 5): the forward sensitivities of every stage's point, then
+// one reverse sweep for the stage adjoints, then the sum over the stages of
+// S_s^T H_s S_s (H_s the problem's PointHessian weighted by the stage's
+// adjoint) plus the bilinear terms of h (which depends on S) times the
+// stages. The derivation is in integrator.cpp.
+//
 // A workspace object: not thread-safe; allocates only when constructed.
 #ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
 #define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
@@ -65,7 +74,32 @@ class SegmentIntegrator {
                        bool derivatives, SegmentOutput* out,
                        std::string* error);
 
+  // Integrates one segment with its first derivatives (into out, as
+  // Integrate) and sets hess (nq x nq, full, symmetric) to the Hessian with
+  // respect to q of  weight^T x(t_b) + cost_weight * cost.  weight: nx
+  // entries. Allocates nothing once hess has been sized nq x nq.
+  EvalStatus Hessian(double t0, double span, double tau_a, double tau_b,
+                     const double* xa, const double* ua, const double* ub,
+                     const double* weight, double cost_weight,
+                     SegmentOutput* out, Eigen::MatrixXd* hess,
+                     std::string* error);
+
  private:
+  // What the reverse sweep of Hessian needs of one stage of one substep:
+  // its point (t, y, u), f's Jacobian and L's gradient there, the forward
+  // sensitivities of the point, Z = d(y, u, t)/dq, of k = f and of L.
+  struct StageRecord {
+    double t = 0.0;
+    Eigen::VectorXd y, u, lgrad;
+    RowMatrix jac;
+    Eigen::MatrixXd z, dk;
+    Eigen::RowVectorXd dl;
+  };
+
+  EvalStatus Run(double t0, double span, double tau_a, double tau_b,
+                 const double* xa, const double* ua, const double* ub,
+                 bool derivatives, bool record, SegmentOutput* out,
+                 std::string* error);
   EvalStatus F(double t, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                bool jac, std::string* error);
 
@@ -84,6 +118,14 @@ class SegmentIntegrator {
   Eigen::MatrixXd X_, dxi_, dui_, rhs_, newton_m_;
   Eigen::RowVectorXd dti_, dh_, dl_;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
+  Eigen::VectorXd newton_step_, newton_rhs_;
+  // Second-order workspace: one record per stage of every substep, the
+  // stage adjoints, and the point Hessian.
+  std::vector<StageRecord> records_;
+  std::vector<Eigen::VectorXd> kbar_;
+  Eigen::VectorXd xbar_, xbar_next_, stage_bar_, adj_rhs_, point_hess_;
+  Eigen::MatrixXd pz_;
+  Eigen::RowVectorXd c_row_;
 };
 
 }  // namespace trajbench::shooting

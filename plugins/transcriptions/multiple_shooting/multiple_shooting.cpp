@@ -9,11 +9,22 @@
 //
 // tie them together. The running cost is integrated with the same stages.
 // Path constraints and bounds hold at the knots. Jacobians are exact: the
-// sensitivities of Phi_k through every stage (../common/integrator.h). The
-// NLP has no Hessian (exact second-order sensitivities are not implemented):
-// solvers approximate it (Ipopt switches to limited-memory BFGS, and
-// records that it did).
+// sensitivities of Phi_k through every stage (../common/integrator.h).
+//
+// Hessian: exact. The Lagrangian is
+//   obj_factor (sum_k cost_k(q_k) + Phi(t_f, x_N))
+//     + sum_k lambda_k^T (x_{k+1} - Phi_k(q_k)) + sum_k nu_k^T c(t_k, x_k,
+//     u_k),
+// q_k = (x_k, u_k, u_{k+1}, S); the continuity rows are linear in x_{k+1},
+// so segment k contributes the Hessian in q_k of
+// -lambda_k^T Phi_k + obj_factor cost_k (the integrator's second-order
+// adjoint, SegmentIntegrator::Hessian), the path constraints their point
+// Hessians at the knots (t_k = t_0 + tau_k S: the t derivatives scale by
+// tau_k), and the terminal cost its Hessian in (x_N, t_f). The structure is
+// the union of the dense blocks (x_k, u_k, u_{k+1}, t_f) and (x_N, u_N, t_f),
+// fixed at construction.
 #include <cstring>
+#include <map>
 
 #include "shooting_common.h"
 #include "trajbench/plugin.h"
@@ -46,7 +57,7 @@ class MultipleShootingNlp final : public TranscribedNlp {
     dims_.m = N_ * nx_ + (N_ + 1) * nc_;
     dims_.nnz_jac = N_ * nx_ * (2 * w_ + (free_ ? 1 : 0)) +
                     (N_ + 1) * nc_ * (w_ + (free_ ? 1 : 0));
-    dims_.nnz_hess = 0;
+    BuildHessianStructure();
     segments_.resize(N_);
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
@@ -59,6 +70,13 @@ class MultipleShootingNlp final : public TranscribedNlp {
     cjac_.resize(std::max(1, nc_ * (w_ + 1)));
     tg_.resize(nx_ + 1);
     last_z_.assign(dims_.n, NAN);
+    const int nq = integrator_.nq();
+    hseg_.setZero(nq, nq);
+    hknot_.setZero(w_ + 1, w_ + 1);
+    ph_.resize((w_ + 1) * (w_ + 1));
+    th_.resize((nx_ + 1) * (nx_ + 1));
+    weight_.resize(nx_);
+    zero_mu_.assign(nx_, 0.0);
   }
 
   NlpDims dims() const noexcept override { return dims_; }
@@ -119,8 +137,11 @@ class MultipleShootingNlp final : public TranscribedNlp {
     }
   }
 
-  bool has_hessian() const noexcept override { return false; }
-  void HessianStructure(int*, int*) const noexcept override {}
+  bool has_hessian() const noexcept override { return true; }
+  void HessianStructure(int* rows, int* cols) const noexcept override {
+    std::copy(hess_rows_.begin(), hess_rows_.end(), rows);
+    std::copy(hess_cols_.begin(), hess_cols_.end(), cols);
+  }
 
   EvalStatus EvalF(const double* z, double* f) noexcept override {
     EvalStatus s = Simulate(z, false);
@@ -200,10 +221,49 @@ class MultipleShootingNlp final : public TranscribedNlp {
     return EvalStatus::kOk;
   }
 
-  EvalStatus EvalHessian(const double*, double, const double*,
-                         double*) noexcept override {
-    error_ = "multiple-shooting provides no Hessian";
-    return EvalStatus::kFatal;
+  EvalStatus EvalHessian(const double* z, double obj_factor,
+                         const double* lambda, double* v) noexcept override {
+    std::fill(v, v + dims_.nnz_hess, 0.0);
+    const double span = Span(z);
+    const int nq = integrator_.nq();
+    for (int k = 0; k < N_; ++k) {
+      for (int i = 0; i < nx_; ++i) weight_(i) = -lambda[k * nx_ + i];
+      EvalStatus s = integrator_.Hessian(
+          t0_, span, tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
+          z + (k + 1) * w_ + nx_, weight_.data(), obj_factor, &scratch_, &hseg_,
+          &error_);
+      if (s != EvalStatus::kOk) return s;
+      // The path constraints at knot k: (x_k, u_k) are q's first w entries,
+      // t_k's derivatives go to S with the factor tau_k.
+      s = AddPathHessian(z, k, lambda, nx_ + 2 * nu_, &hseg_);
+      if (s != EvalStatus::kOk) return s;
+      const int* pos = &seg_pos_[static_cast<size_t>(k) * nq * nq];
+      for (int a = 0; a < nq; ++a) {
+        for (int b = 0; b <= a; ++b) {
+          if (pos[a * nq + b] >= 0) v[pos[a * nq + b]] += hseg_(a, b);
+        }
+      }
+    }
+    // Knot N: (x_N, u_N, t_f), its path constraints and the terminal cost.
+    hknot_.setZero();
+    EvalStatus s = AddPathHessian(z, N_, lambda, w_, &hknot_);
+    if (s != EvalStatus::kOk) return s;
+    s = problem_.TerminalHessian(t0_ + span, z + N_ * w_, obj_factor,
+                                 th_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    Eigen::Map<const Eigen::MatrixXd> TH(th_.data(), nx_ + 1, nx_ + 1);
+    hknot_.topLeftCorner(nx_, nx_) += TH.topLeftCorner(nx_, nx_);
+    hknot_.block(w_, 0, 1, nx_) += TH.block(nx_, 0, 1, nx_);
+    hknot_.block(0, w_, nx_, 1) += TH.block(0, nx_, nx_, 1);
+    hknot_(w_, w_) += TH(nx_, nx_);
+    const int nb = w_ + 1;
+    for (int a = 0; a < nb; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        if (knot_pos_[a * nb + b] >= 0)
+          v[knot_pos_[a * nb + b]] += hknot_(a, b);
+      }
+    }
+    return EvalStatus::kOk;
   }
 
   const char* last_error() const noexcept override { return error_.c_str(); }
@@ -235,6 +295,81 @@ class MultipleShootingNlp final : public TranscribedNlp {
   EvalStatus Fail(EvalStatus s) {
     error_ = problem_.last_error();
     return s;
+  }
+
+  // The variable of entry a of segment k's q = (x_k, u_k, u_{k+1}, S), -1
+  // for S when t_f is fixed; of entry a of knot N's (x_N, u_N, t).
+  int SegmentVar(int k, int a) const {
+    if (a < w_) return k * w_ + a;
+    if (a < w_ + nu_) return (k + 1) * w_ + nx_ + (a - w_);
+    return free_ ? T() : -1;
+  }
+  int KnotVar(int a) const {
+    if (a < w_) return N_ * w_ + a;
+    return free_ ? T() : -1;
+  }
+
+  // The lower triangle of the union of the blocks; the position of each
+  // block entry (a >= b, both variables, ordered like the block since the
+  // variables increase with a) in it.
+  void BuildHessianStructure() {
+    std::map<std::pair<int, int>, int> index;
+    auto position = [&](int r, int c) {
+      auto [it, inserted] =
+          index.emplace(std::make_pair(r, c), static_cast<int>(index.size()));
+      if (inserted) {
+        hess_rows_.push_back(r);
+        hess_cols_.push_back(c);
+      }
+      return it->second;
+    };
+    const int nq = nx_ + 2 * nu_ + 1;
+    seg_pos_.assign(static_cast<size_t>(N_) * nq * nq, -1);
+    for (int k = 0; k < N_; ++k) {
+      for (int a = 0; a < nq; ++a) {
+        for (int b = 0; b <= a; ++b) {
+          const int va = SegmentVar(k, a), vb = SegmentVar(k, b);
+          if (va < 0 || vb < 0) continue;
+          seg_pos_[static_cast<size_t>(k) * nq * nq + a * nq + b] =
+              position(va, vb);
+        }
+      }
+    }
+    const int nb = w_ + 1;
+    knot_pos_.assign(nb * nb, -1);
+    for (int a = 0; a < nb; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        const int va = KnotVar(a), vb = KnotVar(b);
+        if (va < 0 || vb < 0) continue;
+        knot_pos_[a * nb + b] = position(va, vb);
+      }
+    }
+    dims_.nnz_hess = static_cast<int>(hess_rows_.size());
+  }
+
+  // Adds the Hessian of nu_k^T c(t_k, x_k, u_k) to a block whose first w
+  // entries are (x_k, u_k) and whose entry it is the time variable S (t_k =
+  // t_0 + tau_k S).
+  EvalStatus AddPathHessian(const double* z, int k, const double* lambda,
+                            int it, Eigen::MatrixXd* block) {
+    if (nc_ == 0) return EvalStatus::kOk;
+    EvalStatus s = problem_.PointHessian(KnotTime(z, k), z + k * w_,
+                                         z + k * w_ + nx_, zero_mu_.data(), 0.0,
+                                         lambda + PathRow(k), ph_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    const int nb = w_ + 1;
+    Eigen::Map<const Eigen::MatrixXd> P(ph_.data(), nb, nb);
+    const double tk = tau_[k];
+    for (int a = 0; a < nb; ++a) {
+      const int qa = a < w_ ? a : it;
+      const double fa = a < w_ ? 1.0 : tk;
+      for (int b = 0; b < nb; ++b) {
+        const int qb = b < w_ ? b : it;
+        const double fb = b < w_ ? 1.0 : tk;
+        (*block)(qa, qb) += fa * fb * P(a, b);
+      }
+    }
+    return EvalStatus::kOk;
   }
 
   // Integrates every segment at z, once per point (Ipopt asks for f, g and
@@ -270,6 +405,12 @@ class MultipleShootingNlp final : public TranscribedNlp {
   std::vector<double> z0_, c_, cjac_, tg_, last_z_;
   bool have_derivatives_ = false;
   std::vector<SegmentOutput> segments_;
+  // Hessian: structure, block positions, workspace.
+  std::vector<int> hess_rows_, hess_cols_, seg_pos_, knot_pos_;
+  SegmentOutput scratch_;
+  Eigen::MatrixXd hseg_, hknot_;
+  Eigen::VectorXd weight_;
+  std::vector<double> ph_, th_, zero_mu_;
   mutable std::string error_;
 };
 
@@ -282,8 +423,8 @@ class MultipleShooting final : public TranscriptionBase {
     m.description =
         "multiple shooting: segment start states and knot controls (linear), "
         "continuity constraints; Euler, RK4, backward Euler, implicit midpoint";
-    m.capabilities =
-        kSupportsPathConstraints | kSupportsBounds | kSupportsFreeFinalTime;
+    m.capabilities = kSupportsPathConstraints | kSupportsBounds |
+                     kSupportsFreeFinalTime | kProvidesHessian;
     m.options = shooting::ShootingOptions();
     return m;
   }

@@ -16,7 +16,27 @@
 // fixed, so G_0 depends on u only); forward substitution row by row is
 //   S_1 = B_0,  S_{k+1} = A_k S_k + B_k,
 // which makes these Jacobians dense lower triangular by nature.
-// Hessian: none; solvers approximate it (Ipopt: limited-memory BFGS).
+//
+// Hessian: exact, dense (lower triangle of all n x n entries), by a
+// second-order adjoint over the whole simulation. The Lagrangian is
+//   Lag = obj (sum_k cost_k(q_k) + Phi(t_f, x_N)) + sum_r lambda_r x_{k_r,i_r}
+//         + sum_k nu_k^T c(t_k, x_k, u_k),
+// with x_{k+1} = Phi_k(q_k), q_k = (x_k, u_k, u_{k+1}, S). Its tail from
+// knot k, Lag_k(x_k, V_k) with V_k = (u_k, ..., u_N, t_f), satisfies
+// Lag_k = l_k(q_k) + Lag_{k+1}(Phi_k(q_k), V_{k+1}), where l_k collects
+// obj cost_k and knot k's rows; so with D = dPhi_k/dq = [D_x, E] (E: the
+// columns of u_k, u_{k+1}, S), A = d^2 Lag_{k+1}/dx^2, B = d^2 Lag_{k+1}/dx dV
+// and G the Hessian in q_k of xbar_{k+1}^T Phi_k + obj cost_k +
+// nu_k^T c_k (xbar_{k+1} the first-order adjoint of x_{k+1},
+// SegmentIntegrator::Hessian), the chain rule twice gives
+//   d^2 Lag_k / dV dV  = C + E^T A E + E^T B + B^T E + G_EE,
+//   d^2 Lag_k / dx dV  = D_x^T (A E + B) + G_xE,
+//   d^2 Lag_k / dx^2   = D_x^T A D_x + G_xx,
+// (C = d^2 Lag_{k+1}/dV^2, which the step leaves as it is). Run backward
+// from Lag_N = obj Phi + knot N's terms, adding each step's V V terms into
+// the dense Hessian and keeping only A (nx x nx) and B (nx x n): O(N n nx^2)
+// per evaluation, against O(N n^2 nx) for sum_k Q_k^T G Q_k through the
+// sensitivities dq_k/dz. At k = 0, x_0 is fixed and A, B are not needed.
 #include <cstring>
 
 #include "shooting_common.h"
@@ -78,6 +98,12 @@ class SingleShootingNlp final : public TranscribedNlp {
     for (const StateRow& r : state_rows_) nnz += Columns(r.knot);
     for (int k = 0; k <= N_; ++k) nnz += nc_ * Columns(k);
     dims_.nnz_jac = nnz;
+    dims_.nnz_hess = dims_.n * (dims_.n + 1) / 2;
+    knot_row_begin_.assign(N_ + 2, 0);
+    for (size_t r = 0; r < state_rows_.size(); ++r)
+      knot_row_begin_[state_rows_[r].knot + 1] = static_cast<int>(r) + 1;
+    for (int k = 1; k <= N_ + 1; ++k)
+      knot_row_begin_[k] = std::max(knot_row_begin_[k], knot_row_begin_[k - 1]);
     segments_.resize(N_);
     sens_.assign(N_ + 1, Eigen::MatrixXd::Zero(nx_, dims_.n));
     z0_.assign(dims_.n, 0.0);
@@ -92,6 +118,23 @@ class SingleShootingNlp final : public TranscribedNlp {
     cjac_.resize(std::max(1, nc_ * (nx_ + nu_ + 1)));
     tg_.resize(nx_ + 1);
     last_z_.assign(dims_.n, NAN);
+    const int nq = integrator_.nq(), m = 2 * nu_ + 1;
+    hdense_.setZero(dims_.n, dims_.n);
+    hseg_.setZero(nq, nq);
+    hknot_.setZero(nq, nq);
+    a_.setZero(nx_, nx_);
+    an_.setZero(nx_, nx_);
+    adx_.setZero(nx_, nx_);
+    b_.setZero(nx_, dims_.n);
+    bn_.setZero(nx_, dims_.n);
+    eb_.setZero(m, dims_.n);
+    ae_.setZero(nx_, m);
+    xbar_.setZero(nx_);
+    xbar_prev_.setZero(nx_);
+    ph_.resize((nx_ + nu_ + 1) * (nx_ + nu_ + 1));
+    th_.resize((nx_ + 1) * (nx_ + 1));
+    zero_mu_.assign(nx_, 0.0);
+    gcols_.resize(m);
   }
 
   NlpDims dims() const noexcept override { return dims_; }
@@ -139,8 +182,16 @@ class SingleShootingNlp final : public TranscribedNlp {
     }
   }
 
-  bool has_hessian() const noexcept override { return false; }
-  void HessianStructure(int*, int*) const noexcept override {}
+  bool has_hessian() const noexcept override { return true; }
+  void HessianStructure(int* rows, int* cols) const noexcept override {
+    int e = 0;
+    for (int r = 0; r < dims_.n; ++r) {
+      for (int c = 0; c <= r; ++c) {
+        rows[e] = r;
+        cols[e++] = c;
+      }
+    }
+  }
 
   EvalStatus EvalF(const double* z, double* f) noexcept override {
     EvalStatus s = Simulate(z, false);
@@ -245,10 +296,97 @@ class SingleShootingNlp final : public TranscribedNlp {
     return EvalStatus::kOk;
   }
 
-  EvalStatus EvalHessian(const double*, double, const double*,
-                         double*) noexcept override {
-    error_ = "single-shooting provides no Hessian";
-    return EvalStatus::kFatal;
+  EvalStatus EvalHessian(const double* z, double obj_factor,
+                         const double* lambda, double* v) noexcept override {
+    EvalStatus s = Simulate(z, false);
+    if (s != EvalStatus::kOk) return s;
+    const double span = Span(z);
+    const int m = 2 * nu_ + 1;
+    hdense_.setZero();
+    a_.setZero();
+    b_.setZero();
+    // Knot N: Lag_N = obj Phi(t_f, x_N) + rows + nu_N^T c(t_f, x_N, u_N), in
+    // (x_N, u_N, S) (the layout of a q without u_{k+1}: entries of u_b and
+    // S's slot at nx + nu are mapped below).
+    hknot_.setZero();
+    s = AddPathHessian(z, N_, lambda, nx_ + nu_, &hknot_);
+    if (s != EvalStatus::kOk) return s;
+    s = problem_.TerminalHessian(t0_ + span, states_[N_].data(), obj_factor,
+                                 th_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    {
+      Eigen::Map<const Eigen::MatrixXd> TH(th_.data(), nx_ + 1, nx_ + 1);
+      const int iT = nx_ + nu_;
+      hknot_.topLeftCorner(nx_, nx_) += TH.topLeftCorner(nx_, nx_);
+      hknot_.block(iT, 0, 1, nx_) += TH.block(nx_, 0, 1, nx_);
+      hknot_.block(0, iT, nx_, 1) += TH.block(0, nx_, nx_, 1);
+      hknot_(iT, iT) += TH(nx_, nx_);
+      a_ = hknot_.topLeftCorner(nx_, nx_);
+      for (int i = 0; i <= nu_; ++i) {
+        const int gi = i < nu_ ? N_ * nu_ + i : (free_ ? T() : -1);
+        if (gi < 0) continue;
+        b_.col(gi) = hknot_.block(0, nx_ + i, nx_, 1);
+        for (int j = 0; j <= nu_; ++j) {
+          const int gj = j < nu_ ? N_ * nu_ + j : (free_ ? T() : -1);
+          if (gj >= 0) hdense_(gi, gj) += hknot_(nx_ + i, nx_ + j);
+        }
+      }
+    }
+    s = FirstOrderAdjoint(z, N_, obj_factor, lambda, nullptr, &xbar_);
+    if (s != EvalStatus::kOk) return s;
+    for (int k = N_ - 1; k >= 0; --k) {
+      // G: segment k's Hessian in q_k with the weight xbar_{k+1}, plus knot
+      // k's path constraints.
+      s = integrator_.Hessian(t0_, span, tau_[k], tau_[k + 1],
+                              states_[k].data(), z + k * nu_, z + (k + 1) * nu_,
+                              xbar_.data(), obj_factor, &scratch_, &hseg_,
+                              &error_);
+      if (s != EvalStatus::kOk) return s;
+      s = AddPathHessian(z, k, lambda, nx_ + 2 * nu_, &hseg_);
+      if (s != EvalStatus::kOk) return s;
+      const Eigen::MatrixXd& D = scratch_.dx;
+      const auto Dx = D.leftCols(nx_);
+      const auto E = D.rightCols(m);
+      for (int i = 0; i < 2 * nu_; ++i) gcols_[i] = k * nu_ + i;
+      gcols_[2 * nu_] = free_ ? T() : -1;
+      // V V terms: E^T A E + G_EE on the columns of q, E^T B + B^T E on
+      // their rows and columns.
+      ae_.noalias() = a_ * E;
+      eb_.noalias() = E.transpose() * b_;
+      for (int i = 0; i < m; ++i) {
+        const int gi = gcols_[i];
+        if (gi < 0) continue;
+        hdense_.row(gi) += eb_.row(i);
+        hdense_.col(gi) += eb_.row(i).transpose();
+        for (int j = 0; j < m; ++j) {
+          const int gj = gcols_[j];
+          if (gj < 0) continue;
+          hdense_(gi, gj) += E.col(i).dot(ae_.col(j)) + hseg_(nx_ + i, nx_ + j);
+        }
+      }
+      if (k == 0) break;  // x_0 is fixed.
+      // x V and x x terms of Lag_k.
+      bn_.noalias() = Dx.transpose() * b_;
+      for (int j = 0; j < m; ++j) {
+        const int gj = gcols_[j];
+        if (gj < 0) continue;
+        bn_.col(gj).noalias() += Dx.transpose() * ae_.col(j);
+        bn_.col(gj) += hseg_.block(0, nx_ + j, nx_, 1);
+      }
+      b_.swap(bn_);
+      adx_.noalias() = a_ * Dx;
+      an_.noalias() = Dx.transpose() * adx_;
+      an_ += hseg_.topLeftCorner(nx_, nx_);
+      a_.swap(an_);
+      // xbar_k for the next segment.
+      s = FirstOrderAdjoint(z, k, obj_factor, lambda, &scratch_, &xbar_);
+      if (s != EvalStatus::kOk) return s;
+    }
+    int e = 0;
+    for (int r = 0; r < dims_.n; ++r) {
+      for (int c = 0; c <= r; ++c) v[e++] = hdense_(r, c);
+    }
+    return EvalStatus::kOk;
   }
 
   const char* last_error() const noexcept override { return error_.c_str(); }
@@ -284,6 +422,65 @@ class SingleShootingNlp final : public TranscribedNlp {
   EvalStatus Fail(EvalStatus s) {
     error_ = problem_.last_error();
     return s;
+  }
+
+  // The adjoint of x_k in the Lagrangian (needs Simulate): at k = N,
+  // obj dPhi/dx_N + the rows at N + c_x^T nu_N; before it (seg: segment k's
+  // derivatives), D_x^T xbar_{k+1} + obj dcost_k/dx_k + the rows at k +
+  // c_x^T nu_k. xbar holds xbar_{k+1} on entry.
+  EvalStatus FirstOrderAdjoint(const double* z, int k, double obj_factor,
+                               const double* lambda, const SegmentOutput* seg,
+                               Eigen::VectorXd* xbar) {
+    if (seg == nullptr) {
+      double phi;
+      EvalStatus s = problem_.TerminalCost(t0_ + Span(z), states_[N_].data(),
+                                           &phi, tg_.data());
+      if (s != EvalStatus::kOk) return Fail(s);
+      *xbar = obj_factor * Eigen::Map<const Eigen::VectorXd>(tg_.data(), nx_);
+    } else {
+      xbar_prev_.noalias() = seg->dx.leftCols(nx_).transpose() * *xbar;
+      *xbar = xbar_prev_ + obj_factor * seg->dcost.head(nx_).transpose();
+    }
+    for (int r = knot_row_begin_[k]; r < knot_row_begin_[k + 1]; ++r) {
+      (*xbar)(state_rows_[r].component) += lambda[r];
+    }
+    if (nc_ > 0) {
+      EvalStatus s =
+          problem_.PathConstraints(KnotTime(z, k), states_[k].data(),
+                                   z + k * nu_, c_.data(), cjac_.data());
+      if (s != EvalStatus::kOk) return Fail(s);
+      const int nz = nx_ + nu_ + 1;
+      for (int r = 0; r < nc_; ++r) {
+        const double l = lambda[PathRow(k) + r];
+        for (int i = 0; i < nx_; ++i) (*xbar)(i) += l * cjac_[r * nz + i];
+      }
+    }
+    return EvalStatus::kOk;
+  }
+
+  // Adds the Hessian of nu_k^T c(t_k, x_k, u_k) to a block whose first
+  // nx + nu entries are (x_k, u_k) and whose entry it is S (t_k = t_0 +
+  // tau_k S).
+  EvalStatus AddPathHessian(const double* z, int k, const double* lambda,
+                            int it, Eigen::MatrixXd* block) {
+    if (nc_ == 0) return EvalStatus::kOk;
+    EvalStatus s = problem_.PointHessian(KnotTime(z, k), states_[k].data(),
+                                         z + k * nu_, zero_mu_.data(), 0.0,
+                                         lambda + PathRow(k), ph_.data());
+    if (s != EvalStatus::kOk) return Fail(s);
+    const int w = nx_ + nu_, nb = w + 1;
+    Eigen::Map<const Eigen::MatrixXd> P(ph_.data(), nb, nb);
+    const double tk = tau_[k];
+    for (int a = 0; a < nb; ++a) {
+      const int qa = a < w ? a : it;
+      const double fa = a < w ? 1.0 : tk;
+      for (int b = 0; b < nb; ++b) {
+        const int qb = b < w ? b : it;
+        const double fb = b < w ? 1.0 : tk;
+        (*block)(qa, qb) += fa * fb * P(a, b);
+      }
+    }
+    return EvalStatus::kOk;
   }
 
   // The forward simulation at z, once per point.
@@ -345,6 +542,12 @@ class SingleShootingNlp final : public TranscribedNlp {
   std::vector<SegmentOutput> segments_;
   std::vector<Eigen::VectorXd> states_;
   std::vector<Eigen::MatrixXd> sens_;
+  // Hessian workspace: the dense Hessian, the tail's A and B, G.
+  std::vector<int> knot_row_begin_, gcols_;
+  SegmentOutput scratch_;
+  Eigen::MatrixXd hdense_, hseg_, hknot_, a_, an_, adx_, b_, bn_, eb_, ae_;
+  Eigen::VectorXd xbar_, xbar_prev_;
+  std::vector<double> ph_, th_, zero_mu_;
   mutable std::string error_;
 };
 
@@ -356,9 +559,10 @@ class SingleShooting final : public TranscriptionBase {
     m.version = "1.0";
     m.description =
         "single shooting: knot controls (linear), forward simulation, adjoint "
-        "gradient, forward-sensitivity Jacobians; no Hessian";
+        "gradient, forward-sensitivity Jacobians, exact dense Hessian";
     m.capabilities = kSupportsPathConstraints | kSupportsBounds |
-                     kSupportsFreeFinalTime | kNeedsFixedInitialState;
+                     kSupportsFreeFinalTime | kNeedsFixedInitialState |
+                     kProvidesHessian;
     m.options = shooting::ShootingOptions();
     m.options.push_back(
         {"gradient",
