@@ -167,19 +167,19 @@ solvers: [{name: ipopt, options: {tolerance: 1}}]"
 # reason; the run records them as skipped without starting a worker.
 cat >"$tmp/caps.yaml" <<'YAML'
 problems: [double-integrator]
-transcriptions: [hermite-simpson, multiple-shooting]
+transcriptions: [hermite-simpson, no-hessian-transcription]
 solvers: [needs-hessian-solver]
 YAML
 out=$("$bin" run "$tmp/caps.yaml" --plugin-dir "$faults" --dry-run 2>&1)
 if grep -q "2 cells, 1 to run, 1 skipped by capability" <<<"$out" &&
-  grep -q "needs an exact Hessian, which transcription 'multiple-shooting' does not provide" <<<"$out"; then
+  grep -q "needs an exact Hessian, which transcription 'no-hessian-transcription' does not provide" <<<"$out"; then
   ok "dry run lists the skipped cell and why"
 else
   fail "dry run: $out"
 fi
 "$bin" run "$tmp/caps.yaml" --plugin-dir "$faults" --db "$tmp/caps.db" >/dev/null 2>&1
 got=$(q "$tmp/caps.db" "SELECT transcription || ':' || status || ':' || COALESCE(exit_code, 'none') FROM runs ORDER BY transcription" | tr '\n' ' ')
-[ "$got" = "hermite-simpson:iteration_limit:0 multiple-shooting:skipped:none " ] &&
+[ "$got" = "hermite-simpson:iteration_limit:0 no-hessian-transcription:skipped:none " ] &&
   ok "skipped cell recorded without a worker" || fail "capability rows: $got"
 
 # 7. Reports in every format.

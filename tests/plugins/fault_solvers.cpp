@@ -2,12 +2,16 @@
 // dereferences a null pointer, one never returns (and ignores SIGTERM, so
 // the runner must escalate to SIGKILL), one allocates without bound, one
 // returns NaN. The runner must record each as a row (crashed, timeout,
-// out_of_memory, eval_error) and go on with the suite.
+// out_of_memory, eval_error) and go on with the suite. Also a solver that
+// needs an exact Hessian and a transcription that provides none, for the
+// capability checks.
 #include <signal.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "trajbench/plugin.h"
@@ -116,7 +120,33 @@ class NeedsHessianSolver final : public trajbench::SolverBase {
   }
 };
 
+// A transcription that provides no Hessian (every transcription of the
+// build provides one), for the capability test: its cells with
+// needs-hessian-solver are skipped before any worker starts, so it is
+// never asked to transcribe; if it is, it refuses with a message.
+class NoHessianTranscription final : public trajbench::TranscriptionBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    auto m = FaultMeta<NoHessianTranscription>(
+        "no-hessian-transcription",
+        "declares no Hessian; refuses to transcribe (capability tests)");
+    m.capabilities = trajbench::kSupportsPathConstraints |
+                     trajbench::kSupportsBounds |
+                     trajbench::kSupportsFreeFinalTime;
+    return m;
+  }
+  explicit NoHessianTranscription(const trajbench::Options&) {}
+
+ protected:
+  std::unique_ptr<trajbench::TranscribedNlp> DoTranscribe(
+      const trajbench::Problem&, const trajbench::Grid&,
+      const trajbench::Trajectory&) override {
+    throw std::runtime_error(
+        "no-hessian-transcription only declares capabilities");
+  }
+};
+
 }  // namespace
 
 TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver,
-                 NeedsHessianSolver);
+                 NeedsHessianSolver, NoHessianTranscription);
