@@ -203,11 +203,20 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // Cells whose central differences are unusable at random points, found
 // when the problem library grew (branch problems); the transcriptions'
 // owners decide. Multiple shooting with RK4 on the Goddard rocket: the
-// stiff drag exp(-500 (h - 1)) leaves rounding errors of 1e-6..3e-6
-// relative in the differences of O(1e4) entries. Implicit multiple shooting
+// stiff drag exp(-500 (h - 1)) makes the differences truncation-dominated,
+// not rounding-limited: at the failing points the Hessian's error falls as
+// h^2 (one point: 4.2e-2, 4.3e-4, 4.3e-6 at steps 1e-4, 1e-5 and the
+// default 1e-6, 1.4e-7 at 1e-7). Richardson extrapolation of the
+// differences passes this cell but takes rounding-limited ones (single
+// shooting, euler-forward, acrobot) above 1e-6: an adaptive step per
+// column, balancing the two, is the fix. Implicit multiple shooting
 // on the acrobot: at random states the Newton solve of a step fails, or
 // converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1).
+// against exact values of order 1). Tried (branch shoot): halving the
+// Newton step until ||r||_inf decreases passes these cells, but backward
+// Euler on the Goddard rocket then stalls within newton_max_iterations;
+// Deuflhard's natural monotonicity test keeps the rocket and fails the
+// acrobot again.
 std::string KnownUnusableDifferences(const Case& c) {
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
