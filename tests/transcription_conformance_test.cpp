@@ -6,11 +6,25 @@
 // the trajectory's defect at its constraint points against the NLP's
 // constraint values.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <random>
 
 #include "test_util.h"
 #include "trajbench/derivative_check.h"
+
+// Every heap allocation of the process goes through malloc (operator new,
+// Eigen's aligned_malloc), here counted while g_counting is set: the NLP
+// contract (nlp.h) is that evaluations allocate nothing. glibc's own entry
+// point does the work.
+extern "C" void* __libc_malloc(std::size_t);
+static std::atomic<long> g_allocations{0};
+static std::atomic<bool> g_counting{false};
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_malloc(n);
+}
 
 namespace trajbench {
 namespace {
@@ -322,6 +336,34 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
           << "interval " << j << ", state " << i;
     }
   }
+}
+
+// f, grad f, g, the Jacobian and the Hessian at two points in turn (so that
+// the shooting methods simulate every time), twice, without one heap
+// allocation: every buffer is sized when the NLP is built.
+TEST_P(TranscriptionConformance, EvaluationsDoNotAllocate) {
+  const NlpDims d = nlp_->dims();
+  std::mt19937 rng(5);
+  std::vector<double> z1 = EvaluablePoint(rng), z2 = EvaluablePoint(rng);
+  std::vector<double> g(d.m), grad(d.n), jac(d.nnz_jac), hess(d.nnz_hess),
+      lambda(d.m, 0.3);
+  double f;
+  auto all = [&](const std::vector<double>& z) {
+    nlp_->EvalF(z.data(), &f);
+    nlp_->EvalGradF(z.data(), grad.data());
+    nlp_->EvalG(z.data(), g.data());
+    nlp_->EvalJacobian(z.data(), jac.data());
+    if (nlp_->has_hessian())
+      nlp_->EvalHessian(z.data(), 1.0, lambda.data(), hess.data());
+  };
+  const long before = g_allocations.load();
+  g_counting = true;
+  for (int round = 0; round < 2; ++round) {
+    all(z1);
+    all(z2);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 std::vector<Case> AllCases() {

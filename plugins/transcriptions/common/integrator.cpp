@@ -93,6 +93,14 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   c_row_.resize(nq_);
 }
 
+void SegmentIntegrator::Prepare(SegmentOutput* out) const {
+  out->x = Eigen::VectorXd::Zero(nx_);
+  out->dx = Eigen::MatrixXd::Zero(nx_, nq_);
+  out->dcost = Eigen::RowVectorXd::Zero(nq_);
+  out->times.assign(substeps_ + 1, 0.0);
+  out->states.assign(substeps_ + 1, Eigen::VectorXd::Zero(nx_));
+}
+
 EvalStatus SegmentIntegrator::F(double t, const Eigen::VectorXd& x,
                                 const Eigen::VectorXd& u, bool jac,
                                 std::string* error) {
@@ -122,8 +130,12 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
   const Eigen::Map<const Eigen::VectorXd> Ua(ua, nu_), Ub(ub, nu_);
   x_ = Eigen::Map<const Eigen::VectorXd>(xa, nx_);
   out->cost = 0;
-  out->times.clear();
-  out->states.clear();
+  // Sized on the first call, then only overwritten: no allocation per
+  // evaluation (an Eigen vector copied into a vector would allocate).
+  if (out->times.size() != static_cast<size_t>(M) + 1) {
+    out->times.assign(M + 1, 0.0);
+    out->states.assign(M + 1, Eigen::VectorXd::Zero(nx_));
+  }
   const int iS = nx_ + 2 * nu_;  // Column of S in q.
   if (derivatives) {
     X_.setZero();
@@ -134,8 +146,8 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
   }
   for (int j = 0; j < M; ++j) {
     const double tj = t0 + (tau_a + j * dtau) * span;
-    out->times.push_back(tj);
-    out->states.push_back(x_);
+    out->times[j] = tj;
+    out->states[j] = x_;
     double step_cost = 0;
     for (int i = 0; i < stages_; ++i) {
       const double ti = tj + c_(i) * h;
@@ -202,20 +214,25 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
         dxi_ += h * a_(i, l) * dk_[l];
         sum_k_ += a_(i, l) * k_[l];
       }
-      dxi_ += sum_k_ * dh_;
+      // Products with .noalias(): without it Eigen evaluates each into a
+      // heap temporary.
+      dxi_.noalias() += sum_k_ * dh_;
       // rhs = J_x dx_i + J_u du_i + J_t dt_i (without the implicit k_i term).
       rhs_.noalias() = jac_.leftCols(nx_) * dxi_;
       rhs_.noalias() += jac_.middleCols(nx_, nu_) * dui_;
-      rhs_ += jac_.col(nx_ + nu_) * dti_;
+      rhs_.noalias() += jac_.col(nx_ + nu_) * dti_;
       if (implicit_) {
         const double a = a_(i, i);
         newton_rhs_.noalias() = jac_.leftCols(nx_) * k_[i];
-        rhs_ += a * newton_rhs_ * dh_;
+        newton_rhs_ *= a;
+        rhs_.noalias() += newton_rhs_ * dh_;
         newton_m_ = -h * a * jac_.leftCols(nx_);
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
         dk_[i] = lu_.solve(rhs_);
-        dxi_ += h * a * dk_[i] + a * k_[i] * dh_;
+        dxi_ += h * a * dk_[i];
+        newton_rhs_ = a * k_[i];
+        dxi_.noalias() += newton_rhs_ * dh_;
       } else {
         dk_[i] = rhs_;
       }
@@ -246,7 +263,7 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
     x_ += h * sum_k_;
     if (derivatives) {
       for (int i = 0; i < stages_; ++i) X_ += h * b_(i) * dk_[i];
-      X_ += sum_k_ * dh_;
+      X_.noalias() += sum_k_ * dh_;
     }
     if (!x_.allFinite()) {
       *error = "the integration diverged (non-finite state) at t = " +
@@ -254,8 +271,8 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
       return EvalStatus::kEvalError;
     }
   }
-  out->times.push_back(t0 + tau_b * span);
-  out->states.push_back(x_);
+  out->times[M] = t0 + tau_b * span;
+  out->states[M] = x_;
   out->x = x_;
   if (derivatives) out->dx = X_;
   return EvalStatus::kOk;
@@ -339,10 +356,12 @@ EvalStatus SegmentIntegrator::Hessian(double t0, double span, double tau_a,
       adj_rhs_ += lbar * r.lgrad.head(nx_);
       if (implicit_) {
         const double a = a_(i, i);
-        newton_m_ = -h * a * jy;
+        // Factor M^T itself: Eigen's transposed LU solve permutes in place,
+        // which allocates.
+        newton_m_ = -h * a * jy.transpose();
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
-        stage_bar_ = lu_.transpose().solve(adj_rhs_);
+        stage_bar_ = lu_.solve(adj_rhs_);
         kbar_[i] += h * a * stage_bar_;
         c_row_.noalias() += a * (stage_bar_.transpose() * r.dk);
       } else {

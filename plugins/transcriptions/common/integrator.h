@@ -68,6 +68,9 @@ class SegmentIntegrator {
                     double newton_tolerance, int newton_max_iterations);
 
   int nq() const { return nq_; }
+  // Sizes every field of out for this integrator, so that evaluations do
+  // not allocate (called when an NLP is built).
+  void Prepare(SegmentOutput* out) const;
   // Integrates one segment. derivatives: also fill dx and dcost.
   EvalStatus Integrate(double t0, double span, double tau_a, double tau_b,
                        const double* xa, const double* ua, const double* ub,

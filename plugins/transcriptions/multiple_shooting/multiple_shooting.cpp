@@ -59,6 +59,8 @@ class MultipleShootingNlp final : public TranscribedNlp {
                     (N_ + 1) * nc_ * (w_ + (free_ ? 1 : 0));
     BuildHessianStructure();
     segments_.resize(N_);
+    for (SegmentOutput& seg : segments_) integrator_.Prepare(&seg);
+    integrator_.Prepare(&scratch_);
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
     for (int k = 0; k <= N_; ++k) {

@@ -105,6 +105,8 @@ class SingleShootingNlp final : public TranscribedNlp {
     for (int k = 1; k <= N_ + 1; ++k)
       knot_row_begin_[k] = std::max(knot_row_begin_[k], knot_row_begin_[k - 1]);
     segments_.resize(N_);
+    for (SegmentOutput& seg : segments_) integrator_.Prepare(&seg);
+    integrator_.Prepare(&scratch_);
     sens_.assign(N_ + 1, Eigen::MatrixXd::Zero(nx_, dims_.n));
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
@@ -520,7 +522,10 @@ class SingleShootingNlp final : public TranscribedNlp {
       S.leftCols(used).noalias() = D.leftCols(nx_) * sens_[k].leftCols(used);
       S.middleCols(k * nu_, nu_) += D.middleCols(ua, nu_);
       S.middleCols((k + 1) * nu_, nu_) += D.middleCols(ub, nu_);
-      if (free_) S.col(T()) = D.leftCols(nx_) * sens_[k].col(T()) + D.col(iS);
+      if (free_) {
+        S.col(T()).noalias() = D.leftCols(nx_) * sens_[k].col(T());
+        S.col(T()) += D.col(iS);
+      }
     }
     have_sensitivities_ = true;
   }
