@@ -398,17 +398,6 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
 // the shooting methods simulate every time), twice, without one heap
 // allocation: every buffer is sized when the NLP is built.
 TEST_P(TranscriptionConformance, EvaluationsDoNotAllocate) {
-  // Measured (branch mari): on the marionette (nx = 42) every shooting
-  // evaluation succeeds and allocates (312 allocations here for single
-  // shooting with RK4, from SegmentIntegrator::Integrate), while the same
-  // integrators allocate nothing for the other problems (nx <= 8): most
-  // likely Eigen's dynamic-size products, which leave the coefficient-based
-  // path above size 20. The integrator's owners decide.
-  if (GetParam().problem.name == "marionette" &&
-      (GetParam().variant.transcription == "single-shooting" ||
-       GetParam().variant.transcription == "multiple-shooting")) {
-    GTEST_SKIP() << "the shooting integrators allocate at nx = 42";
-  }
   const NlpDims d = nlp_->dims();
   std::mt19937 rng(5);
   std::vector<double> z1 = EvaluablePoint(rng), z2 = EvaluablePoint(rng);
