@@ -285,8 +285,14 @@ std::string KnownUnusableDifferences(const Case& c) {
       return "explicit steps beyond their stability limit, or implicit steps "
              "missing their Newton tolerance, with substeps";
     }
+    // Single shooting with implicit midpoint (with main's exact shooting
+    // Hessians): the differenced gradients carry the Newton stages'
+    // residual, not rounding alone: at one entry the difference is off by
+    // 1.9e-5 at newton_tolerance 1e-12 and 3.7e-5 at 1e-10, while the exact
+    // value stays at -1.95121657176; 1e-14 is unattainable.
     if ((t == "multiple-shooting" && integrator == "implicit-midpoint") ||
-        (t == "single-shooting" && integrator == "euler-backward")) {
+        (t == "single-shooting" && integrator == "euler-backward") ||
+        (t == "single-shooting" && integrator == "implicit-midpoint")) {
       return "Newton solves of implicit steps at h omega_max = 12..100 jump "
              "to another root or miss their 1e-12 tolerance";
     }
