@@ -327,14 +327,17 @@ TEST(ProblemReference, Marionette) {
 
 // The case for implicit simulation (issue 5): a string 100 times stiffer,
 // k = 5e4 N/m, so omega_max = 2 sqrt(k / m) = 2000 rad/s (the chain's
-// fastest mode, masses in antiphase). At N = 100 (h = 0.02 s, h omega_max
-// = 40, far beyond forward Euler's ~2) forward Euler amplifies that mode
-// by |1 + i h omega| = 40 per step, 40^100 = 1e160 over the horizon: the
-// terminal velocity cost overflows and the harness records an evaluation
-// error naming it, not a crash. Backward Euler damps it by 1 / |1 - i h
-// omega| per step and converges. Its Newton test is 1e-9 (the default
-// 1e-12 is below the attainable residual: cond(I - h J) = h 4k/m = 8e4
-// times the rounding of accelerations of order 100).
+// fastest mode, masses in antiphase). At N = 200 (h = 0.01 s, h omega_max
+// = 20, ten times forward Euler's ~2) forward Euler amplifies that mode by
+// |1 + i h omega| = 20 per step: from the roundoff of the resting chain
+// the simulated states overflow before t = 1.33 s, and the harness records
+// an evaluation error naming the non-finite dynamics, not a crash. (At
+// N = 100 the states stay finite, the terminal cost reaches 1e291, and
+// Ipopt stops in its step computation.) Backward Euler damps the mode by
+// 1 / |1 - i h omega| per step and converges (9 iterations with the exact
+// shooting Hessian). Its Newton test is 1e-9: the default 1e-12 is below
+// the attainable residual, cond(I - h J) = h 4k/m = 4e4 times the rounding
+// of accelerations of order 100.
 TEST(ProblemReference,
      MarionetteBackwardEulerConvergesWhereForwardEulerBlowsUp) {
   const std::vector<std::string> stiff = {"marionette.k=50000"};
@@ -343,7 +346,7 @@ TEST(ProblemReference,
     o.push_back("single-shooting.integrator=" + integrator);
     return o;
   };
-  host::RunResult forward = Solve("marionette", 100, with({}, "euler-forward"),
+  host::RunResult forward = Solve("marionette", 200, with({}, "euler-forward"),
                                   1e-6, "single-shooting", "linear");
   EXPECT_EQ(forward.status, SolveStatus::kEvalError)
       << SolveStatusName(forward.status) << ": " << forward.native_message;
@@ -352,7 +355,7 @@ TEST(ProblemReference,
   EXPECT_NE(message.find("marionette"), std::string::npos) << message;
 
   host::RunResult backward =
-      Solve("marionette", 100,
+      Solve("marionette", 200,
             with({"single-shooting.newton_tolerance=1e-9"}, "euler-backward"),
             1e-6, "single-shooting", "linear");
   EXPECT_SOLVED(backward);
