@@ -55,6 +55,13 @@ expect 0 "no entry point 'trajbench_plugin_descriptor'" -- plugins --plugin-dir 
 expect 0 "solver         throwing-solver" -- plugins --plugin-dir "$broken"
 expect 1 "deliberate failure in the constructor" -- \
   solve --plugin-dir "$broken" --problem cartpole --transcription hermite-simpson --solver throwing-solver
+forest=(solve --problem point-mass-forest --transcription hermite-simpson --solver ipopt
+        --intervals 20 --max-iterations 3 --init ompl-geometric
+        --param point-mass-forest.goal_x=5 --param point-mass-forest.goal_y=5)
+expect 1 "initializer 'ompl-geometric' failed: the goal configuration (5, 5) is in collision" -- \
+  "${forest[@]}"
+expect 0 "initial guess      fallback (initializer 'ompl-geometric' failed: the goal" -- \
+  "${forest[@]}" --init-fallback
 expect 0 "N = 3" -- "${solve[@]}" --grid 0,0.2,0.5,1
 expect 2 "grid: knot times must be strictly increasing (at knot 2)" -- \
   "${solve[@]}" --grid 0,0.5,0.4,1

@@ -142,6 +142,40 @@ TEST(SuiteTest, ErrorsNameFileLineAndKey) {
   unlink(path.c_str());
 }
 
+// initializer_fallback reaches every cell and its run spec, and is part of
+// the run key only when set (keys of suites without it are unchanged).
+TEST(SuiteTest, InitializerFallbackIsACellSettingAndPartOfTheKey) {
+  const std::string base =
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n";
+  Suite plain = Load(base);
+  Suite off = Load(base + "initializer_fallback: false\n");
+  Suite on = Load(base + "initializer_fallback: true\n");
+  ASSERT_EQ(on.cells.size(), 1u);
+  EXPECT_FALSE(plain.cells[0].init_fallback);
+  EXPECT_TRUE(on.cells[0].init_fallback);
+  EXPECT_TRUE(on.cells[0].ToRunSpec().init_fallback);
+  EXPECT_TRUE(Cell::FromJson(on.cells[0].ToJson()).init_fallback);
+  EXPECT_EQ(plain.cells[0].key, off.cells[0].key);
+  EXPECT_NE(plain.cells[0].key, on.cells[0].key);
+
+  std::string path = WriteTemp(base + "initializer_fallback: maybe\n");
+  try {
+    LoadSuite(path, testing::BuildRegistry(), {});
+    FAIL() << "no error";
+  } catch (const SuiteError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ":4:"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "key 'initializer_fallback': expected true or false, got "
+                  "'maybe'"),
+              std::string::npos)
+        << e.what();
+  }
+  unlink(path.c_str());
+}
+
 TEST(SuiteTest, ExplicitKnotGridsAreCellsOfTheirOwn) {
   Suite s = Load(R"(
 problems: [double-integrator]

@@ -224,7 +224,9 @@ const std::vector<ColumnDef>& ColumnDefs() {
       d.push_back(
           {{k == std::string("status") ? "init_status" : "init_error", "TEXT"},
            [k](const Outcome& o, int) -> nlohmann::json {
-             return Sub(o.result, "initializer_run", k);
+             auto it = o.result.find("initializer_run");
+             if (it == o.result.end() || !it->is_object()) return nullptr;
+             return it->value(k, "");
            }});
     }
     for (auto [col, k] : std::vector<std::pair<const char*, const char*>>{

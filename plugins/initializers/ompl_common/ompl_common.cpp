@@ -115,9 +115,34 @@ ompl::base::PlannerTerminationCondition Termination(
   return ptc;
 }
 
-std::vector<OptionSpec> BudgetOptions(const char* time,
-                                      const char* iterations) {
+Budget Budget::From(const Options& o, const std::string& plugin) {
+  Budget b;
+  b.plugin = plugin;
+  b.planner = o.GetString("planner");
+  b.time = o.GetDouble("time");
+  b.iterations = o.GetInt("iterations");
+  b.seed = o.GetInt("seed");
+  b.clearance = o.GetDouble("clearance");
+  b.optimize = o.GetBool("optimize");
+  if (!(b.time > 0)) throw OptionError(plugin + ": time must be > 0");
+  if (b.iterations < 0) throw OptionError(plugin + ": iterations must be >= 0");
+  if (b.seed < 0) throw OptionError(plugin + ": seed must be >= 0");
+  return b;
+}
+
+std::vector<OptionSpec> BudgetOptions(const char* planner,
+                                      std::vector<std::string> planners,
+                                      const char* time, const char* iterations,
+                                      const char* clearance) {
   return {
+      {"planner", OptionType::kString, planner, "OMPL planner",
+       std::move(planners)},
+      {"clearance",
+       OptionType::kDouble,
+       clearance,
+       "least clearance of a valid state from the obstacle constraints "
+       "(which include the problem's margin), m",
+       {}},
       {"time", OptionType::kDouble, time, "planning budget, s", {}},
       {"iterations",
        OptionType::kInt,

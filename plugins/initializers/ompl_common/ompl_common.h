@@ -5,13 +5,17 @@
 #ifndef TRAJBENCH_PLUGINS_INITIALIZERS_OMPL_COMMON_H_
 #define TRAJBENCH_PLUGINS_INITIALIZERS_OMPL_COMMON_H_
 
+#include <ompl/base/PlannerStatus.h>
 #include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/base/ProblemDefinition.h>
 
+#include <chrono>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "trajbench/initializer.h"
 #include "trajbench/options.h"
 #include "trajbench/problem.h"
 #include "trajbench/trajectory.h"
@@ -58,6 +62,25 @@ class Clearance {
 // inverse; for the kinematic car it recovers speed and steering.
 void InverseDynamicsControls(const Problem& problem, Trajectory* g);
 
+// The options both planners share, as read and checked once.
+struct Budget {
+  std::string plugin;   // For messages.
+  std::string planner;  // OMPL planner name.
+  double time = 0;
+  long iterations = 0;
+  int seed = 0;
+  double clearance = 0;
+  bool optimize = false;
+  static Budget From(const Options& o, const std::string& plugin);
+};
+
+// Seeds OMPL, runs the planner of `ss` (geometric or control SimpleSetup,
+// set up) within the budget, and reports planning_time_s, planner_checks,
+// stopped_by, planner_status and exact. Throws with the reason when there
+// is no solution, exact or approximate. Returns whether it is exact.
+template <class Setup>
+bool Solve(Setup& ss, const Budget& b, InitializerReport* report);
+
 // When a planner stops: after `time` seconds; after `iterations` checks of
 // the condition (planners check once per iteration; 0: no limit); and,
 // unless `optimize`, at the first exact solution (planners that publish it
@@ -68,11 +91,42 @@ ompl::base::PlannerTerminationCondition Termination(
     const ompl::base::ProblemDefinitionPtr& pdef, double time, long iterations,
     bool optimize, std::shared_ptr<long> checks);
 
-// The options both planners take: planner budget and determinism.
-std::vector<OptionSpec> BudgetOptions(const char* time, const char* iterations);
+// The options both planners take: planner, budget, determinism, clearance.
+std::vector<OptionSpec> BudgetOptions(const char* planner,
+                                      std::vector<std::string> planners,
+                                      const char* time, const char* iterations,
+                                      const char* clearance);
 
 // Distance from x to the view's goal over its goal components.
 double GoalDistance(const PlanningView& view, const double* x);
+
+template <class Setup>
+bool Solve(Setup& ss, const Budget& b, InitializerReport* report) {
+  namespace ob = ompl::base;
+  const auto start = std::chrono::steady_clock::now();
+  auto checks = std::make_shared<long>(0);
+  ob::PlannerStatus status = ss.solve(Termination(
+      ss.getProblemDefinition(), b.time, b.iterations, b.optimize, checks));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  report->Figure("planning_time_s", seconds);
+  report->Figure("planner_checks", static_cast<double>(*checks));
+  report->Note("stopped_by", b.iterations > 0 && *checks > b.iterations
+                                 ? "iterations"
+                             : seconds >= b.time ? "time"
+                                                 : "solution");
+  report->Note("planner_status", status.asString());
+  if (status != ob::PlannerStatus::EXACT_SOLUTION &&
+      status != ob::PlannerStatus::APPROXIMATE_SOLUTION) {
+    throw std::runtime_error(b.planner + " found no path in " +
+                             std::to_string(seconds) + " s (" +
+                             status.asString() + ")");
+  }
+  const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION;
+  report->Figure("exact", exact);
+  return exact;
+}
 
 }  // namespace trajbench::ompl_init
 

@@ -106,13 +106,6 @@ class OmplControl final : public InitializerBase {
         "an OMPL control-based planner propagating the problem's dynamics: "
         "a dynamically consistent guess";
     m.options = {
-        {"planner", OptionType::kString, "SST", "OMPL control planner",
-         PlannerNames()},
-        {"clearance",
-         OptionType::kDouble,
-         "0.05",
-         "least obstacle clearance of a valid state, m",
-         {}},
         {"step",
          OptionType::kDouble,
          "0",
@@ -129,26 +122,18 @@ class OmplControl final : public InitializerBase {
          "RK4 steps per propagation step",
          {}},
     };
-    for (OptionSpec& o : ompl_init::BudgetOptions("10", "20000")) {
+    for (OptionSpec& o : ompl_init::BudgetOptions("SST", PlannerNames(), "10",
+                                                  "20000", "0.05")) {
       m.options.push_back(std::move(o));
     }
     return m;
   }
 
   explicit OmplControl(const Options& o)
-      : planner_(o.GetString("planner")),
-        time_(o.GetDouble("time")),
-        iterations_(o.GetInt("iterations")),
-        seed_(o.GetInt("seed")),
-        clearance_(o.GetDouble("clearance")),
-        optimize_(o.GetBool("optimize")),
+      : budget_(ompl_init::Budget::From(o, "ompl-control")),
         step_(o.GetDouble("step")),
         max_steps_(o.GetInt("max_steps")),
         substeps_(o.GetInt("substeps")) {
-    if (!(time_ > 0)) throw OptionError("ompl-control: time must be > 0");
-    if (iterations_ < 0)
-      throw OptionError(std::string(Meta().name) + ": iterations must be >= 0");
-    if (seed_ < 0) throw OptionError("ompl-control: seed must be >= 0");
     if (!(step_ >= 0)) throw OptionError("ompl-control: step must be >= 0");
     if (max_steps_ < 1)
       throw OptionError("ompl-control: max_steps must be >= 1");
@@ -161,9 +146,9 @@ class OmplControl final : public InitializerBase {
     const ProblemInfo& info = problem.info();
     const PlanningView& view = ompl_init::RequireView(info, "ompl-control");
     const int nx = info.nx(), nu = info.nu();
-    ompl_init::SeedAndQuiet(seed_);
-    report->Figure("seed", seed_);
-    report->Note("planner", planner_);
+    ompl_init::SeedAndQuiet(budget_.seed);
+    report->Figure("seed", budget_.seed);
+    report->Note("planner", budget_.planner);
 
     Trajectory g =
         DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
@@ -228,7 +213,7 @@ class OmplControl final : public InitializerBase {
     ss.setStateValidityChecker([&](const ob::State* s) {
       return space->satisfiesBounds(s) &&
              clearance(s->as<ob::RealVectorStateSpace::StateType>()->values) >=
-                 clearance_;
+                 budget_.clearance;
     });
     ss.setStatePropagator([&](const ob::State* from, const oc::Control* c,
                               double duration, ob::State* to) {
@@ -244,11 +229,11 @@ class OmplControl final : public InitializerBase {
     si->setMinMaxControlDuration(1, max_steps_);
 
     const double start_clearance = clearance(x0.data());
-    if (start_clearance < clearance_) {
+    if (start_clearance < budget_.clearance) {
       throw std::runtime_error(fmt::format(
           "the start state ({}) is in collision: clearance {:.4g} m < {:.4g} "
           "m (path constraint {})",
-          fmt::join(x0, ", "), start_clearance, clearance_,
+          fmt::join(x0, ", "), start_clearance, budget_.clearance,
           clearance.last_obstacle()));
     }
     // The goal region's centre, where the view fixes every component it
@@ -258,11 +243,11 @@ class OmplControl final : public InitializerBase {
       for (size_t i = 0; i < view.goal_index.size(); ++i)
         centre[view.goal_index[i]] = view.goal[i];
       const double d = clearance(centre.data());
-      if (d < clearance_) {
+      if (d < budget_.clearance) {
         throw std::runtime_error(fmt::format(
             "the goal ({}) is in collision: clearance {:.4g} m < {:.4g} m "
             "(path constraint {})",
-            fmt::join(view.goal, ", "), d, clearance_,
+            fmt::join(view.goal, ", "), d, budget_.clearance,
             clearance.last_obstacle()));
       }
     }
@@ -271,30 +256,10 @@ class OmplControl final : public InitializerBase {
     start[nx] = 0.0;
     ss.setStartState(start);
     ss.setGoal(std::make_shared<ViewGoal>(si, view));
-    ss.setPlanner(Planners().at(planner_)(si));
+    ss.setPlanner(Planners().at(budget_.planner)(si));
     ss.setup();
 
-    const auto t_start = std::chrono::steady_clock::now();
-    auto checks = std::make_shared<long>(0);
-    ob::PlannerStatus status = ss.solve(ompl_init::Termination(
-        ss.getProblemDefinition(), time_, iterations_, optimize_, checks));
-    const double planning_time = std::chrono::duration<double>(
-                                     std::chrono::steady_clock::now() - t_start)
-                                     .count();
-    report->Figure("planning_time_s", planning_time);
-    report->Figure("planner_checks", static_cast<double>(*checks));
-    report->Note("stopped_by", iterations_ > 0 && *checks > iterations_
-                                   ? "iterations"
-                               : planning_time >= time_ ? "time"
-                                                        : "solution");
-    report->Note("planner_status", status.asString());
-    if (status != ob::PlannerStatus::EXACT_SOLUTION &&
-        status != ob::PlannerStatus::APPROXIMATE_SOLUTION) {
-      throw std::runtime_error(fmt::format("{} found no path in {:.3g} s ({})",
-                                           planner_, planning_time,
-                                           status.asString()));
-    }
-    report->Figure("exact", status == ob::PlannerStatus::EXACT_SOLUTION);
+    ompl_init::Solve(ss, budget_, report);
     const oc::PathControl& path = ss.getSolutionPath();
     const int m = static_cast<int>(path.getControlCount());
     report->Figure("planned_controls", m);
@@ -352,12 +317,7 @@ class OmplControl final : public InitializerBase {
   }
 
  private:
-  std::string planner_;
-  double time_;
-  long iterations_;
-  int seed_;
-  double clearance_;
-  bool optimize_;
+  ompl_init::Budget budget_;
   double step_;
   int max_steps_;
   int substeps_;

@@ -103,37 +103,22 @@ class OmplGeometric final : public InitializerBase {
         "an OMPL geometric planner's path in the configuration space, "
         "time-parameterized, with inverse-dynamics controls";
     m.options = {
-        {"planner", OptionType::kString, "RRTConnect", "OMPL planner",
-         PlannerNames()},
-        {"clearance",
-         OptionType::kDouble,
-         "0.1",
-         "least obstacle clearance of a valid state, m",
-         {}},
         {"resolution",
          OptionType::kDouble,
          "0.005",
          "motion validation resolution, fraction of the space's extent",
          {}},
     };
-    for (OptionSpec& o : ompl_init::BudgetOptions("2", "0")) {
+    for (OptionSpec& o : ompl_init::BudgetOptions("RRTConnect", PlannerNames(),
+                                                  "2", "0", "0.1")) {
       m.options.push_back(std::move(o));
     }
     return m;
   }
 
   explicit OmplGeometric(const Options& o)
-      : planner_(o.GetString("planner")),
-        time_(o.GetDouble("time")),
-        iterations_(o.GetInt("iterations")),
-        seed_(o.GetInt("seed")),
-        clearance_(o.GetDouble("clearance")),
-        optimize_(o.GetBool("optimize")),
+      : budget_(ompl_init::Budget::From(o, "ompl-geometric")),
         resolution_(o.GetDouble("resolution")) {
-    if (!(time_ > 0)) throw OptionError("ompl-geometric: time must be > 0");
-    if (iterations_ < 0)
-      throw OptionError(std::string(Meta().name) + ": iterations must be >= 0");
-    if (seed_ < 0) throw OptionError("ompl-geometric: seed must be >= 0");
     if (!(resolution_ > 0 && resolution_ < 1))
       throw OptionError("ompl-geometric: resolution must be in (0, 1)");
   }
@@ -145,9 +130,9 @@ class OmplGeometric final : public InitializerBase {
     const PlanningView& view = ompl_init::RequireView(info, "ompl-geometric");
     const int nx = info.nx();
     const int k = static_cast<int>(view.config.size());
-    ompl_init::SeedAndQuiet(seed_);
-    report->Figure("seed", seed_);
-    report->Note("planner", planner_);
+    ompl_init::SeedAndQuiet(budget_.seed);
+    report->Figure("seed", budget_.seed);
+    report->Note("planner", budget_.planner);
 
     // The goal of every configuration component.
     std::vector<double> goal(k);
@@ -179,7 +164,8 @@ class OmplGeometric final : public InitializerBase {
     };
     ss.setStateValidityChecker([&](const ob::State* s) {
       const auto* q = s->as<ob::RealVectorStateSpace::StateType>()->values;
-      return space->satisfiesBounds(s) && config_clearance(q) >= clearance_;
+      return space->satisfiesBounds(s) &&
+             config_clearance(q) >= budget_.clearance;
     });
     ss.getSpaceInformation()->setStateValidityCheckingResolution(resolution_);
 
@@ -188,11 +174,11 @@ class OmplGeometric final : public InitializerBase {
     for (int c = 0; c < k; ++c) q0[c] = x0[view.config[c]];
     for (auto [q, what] : {std::pair{&q0, "start"}, std::pair{&goal, "goal"}}) {
       const double d = config_clearance(q->data());
-      if (d < clearance_) {
+      if (d < budget_.clearance) {
         throw std::runtime_error(fmt::format(
             "the {} configuration ({}) is in collision: clearance {:.4g} m "
             "< {:.4g} m (path constraint {})",
-            what, fmt::join(*q, ", "), d, clearance_,
+            what, fmt::join(*q, ", "), d, budget_.clearance,
             clearance.last_obstacle()));
       }
     }
@@ -202,30 +188,10 @@ class OmplGeometric final : public InitializerBase {
       target[c] = goal[c];
     }
     ss.setStartAndGoalStates(start, target, view.goal_tolerance);
-    ss.setPlanner(Planners().at(planner_)(ss.getSpaceInformation()));
+    ss.setPlanner(Planners().at(budget_.planner)(ss.getSpaceInformation()));
     ss.setup();
 
-    const auto t_start = std::chrono::steady_clock::now();
-    auto checks = std::make_shared<long>(0);
-    ob::PlannerStatus status = ss.solve(ompl_init::Termination(
-        ss.getProblemDefinition(), time_, iterations_, optimize_, checks));
-    const double planning_time = std::chrono::duration<double>(
-                                     std::chrono::steady_clock::now() - t_start)
-                                     .count();
-    report->Figure("planning_time_s", planning_time);
-    report->Figure("planner_checks", static_cast<double>(*checks));
-    report->Note("stopped_by", iterations_ > 0 && *checks > iterations_
-                                   ? "iterations"
-                               : planning_time >= time_ ? "time"
-                                                        : "solution");
-    report->Note("planner_status", status.asString());
-    if (status != ob::PlannerStatus::EXACT_SOLUTION &&
-        status != ob::PlannerStatus::APPROXIMATE_SOLUTION) {
-      throw std::runtime_error(fmt::format("{} found no path in {:.3g} s ({})",
-                                           planner_, planning_time,
-                                           status.asString()));
-    }
-    report->Figure("exact", status == ob::PlannerStatus::EXACT_SOLUTION);
+    ompl_init::Solve(ss, budget_, report);
     og::PathGeometric path = ss.getSolutionPath();
     report->Figure("planned_vertices", path.getStateCount());
     og::PathSimplifier simplifier(ss.getSpaceInformation());
@@ -295,12 +261,7 @@ class OmplGeometric final : public InitializerBase {
   }
 
  private:
-  std::string planner_;
-  double time_;
-  long iterations_;
-  int seed_;
-  double clearance_;
-  bool optimize_;
+  ompl_init::Budget budget_;
   double resolution_;
 };
 
