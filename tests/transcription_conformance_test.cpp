@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <cstdlib>
 #include <random>
 
 #include "test_util.h"
@@ -216,23 +217,16 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 
 // Cells whose central differences are unusable at random points, found
 // when the problem library grew (branch problems); the transcriptions'
-// owners decide. Multiple shooting with RK4 on the Goddard rocket: the
-// stiff drag exp(-500 (h - 1)) makes the differences truncation-dominated,
-// not rounding-limited: at the failing points the Hessian's error falls as
-// h^2 (one point: 4.2e-2, 4.3e-4, 4.3e-6 at steps 1e-4, 1e-5 and the
-// default 1e-6, 1.4e-7 at 1e-7). Richardson extrapolation of the
-// differences passes this cell but takes rounding-limited ones (single
-// shooting, euler-forward, acrobot) above 1e-6: an adaptive step per
-// column, balancing the two, is the fix. Implicit multiple shooting
-// on the acrobot: at random states the Newton solve of a step fails, or
+// owners decide. Cells whose differences were truncation-dominated
+// (multiple shooting with RK4, and compressed Hermite-Simpson, on the
+// Goddard rocket's stiff drag exp(-500 (h - 1)); three substeps on the
+// rocket and the acrobot) pass since the check extrapolates a difference
+// whose truncation error visibly exceeds its rounding
+// (core/src/sdk/derivative_check.cpp). Implicit multiple shooting on the
+// acrobot: at random states the Newton solve of a step fails, or
 // converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1). Compressed Hermite-Simpson on the
-// Goddard rocket: the drag is evaluated at x_c, itself a function of the
-// knot rates, so the Hessian has entries of 3e5 (1.5e4 in the separated
-// form); the differences' truncation error falls as step^2 toward the
-// exact values (0.19, 2.2e-3, 2.2e-5 at the largest entry for steps 1e-3,
-// 1e-4, 1e-5) while at step 1e-6 their rounding error eps |grad| / step
-// reaches 4e-6 on entries of order 1e-3 (3e-5 at step 1e-7).
+// against exact values of order 1); the same for implicit midpoint with
+// three substeps on the rocket.
 // For the implicit acrobot cells, tried (branch shoot): halving the
 // Newton step until ||r||_inf decreases passes these cells, but backward
 // Euler on the Goddard rocket then stalls within newton_max_iterations;
@@ -253,19 +247,13 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
 // attainable residual, about cond(I - h J) eps |f| with cond up to h 4k/m
 // = 2e4 here (with newton_tolerance 1e-9 both of its cells pass).
 std::string KnownUnusableDifferences(const Case& c) {
+  // TRAJBENCH_NO_SKIPS=1 runs every cell: to re-measure the causes below.
+  if (std::getenv("TRAJBENCH_NO_SKIPS")) return "";
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
-  std::string integrator, form;
+  std::string integrator;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "integrator") integrator = v;
-    if (k == "form") form = v;
-  }
-  if (t == "hermite-simpson" && form == "compressed" && p == "goddard-rocket") {
-    return "rounding error of the stiff drag through x_c(f_k, f_k+1)";
-  }
-  if (t == "multiple-shooting" && p == "goddard-rocket" &&
-      integrator == "rk4") {
-    return "rounding error of the stiff drag through RK4";
   }
   if (p == "marionette") {
     bool substeps = false;
@@ -301,18 +289,11 @@ std::string KnownUnusableDifferences(const Case& c) {
       (integrator == "euler-backward" || integrator == "implicit-midpoint")) {
     return "Newton solves of implicit steps fail or jump at random states";
   }
-  // Three substeps per interval (18 steps over the horizon) on the two
-  // problems whose simulations from random controls are violent: the
-  // central differences of the Hessian (differences of differentiated
-  // gradients) are truncation-dominated there. Measured at the failing
-  // points with steps 1e-3 .. 1e-6 the difference approaches the exact
-  // value as h^2 (errors 0.83, 4.6e-2, 4.9e-4, 4.9e-6 on the acrobot; 3.8e-2,
-  // 3.8e-4, 3.8e-6, 5.8e-8 on the rocket) and rounding takes over below;
-  // at one rocket point the Jacobian itself is of order 1e8.
   bool substeps = false;
   for (const auto& [k, v] : c.variant.options) substeps |= k == "substeps";
-  if (substeps && (p == "goddard-rocket" || p == "acrobot-swingup")) {
-    return "central differences truncation-dominated with substeps";
+  if (substeps && t == "multiple-shooting" && p == "goddard-rocket" &&
+      integrator == "implicit-midpoint") {
+    return "Newton solves of implicit steps fail or jump at random states";
   }
   return "";
 }

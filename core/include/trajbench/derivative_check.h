@@ -21,6 +21,13 @@
 // 1e-6) times the difference's own rounding error, and no less: with the
 // default step 1e-6, a correct derivative of a well-scaled function agrees
 // to about 1e-8.
+//
+// Truncation: each column is also differenced at 2h. Where D(2h) - D(h)
+// (= 3 c h^2 for D(h) = D + c h^2) exceeds 100 eps |F_i| / h, the
+// difference is truncation-dominated (stiff terms such as the Goddard
+// rocket's drag) and fd is the Richardson extrapolation (4 D(h) - D(2h))
+// / 3, exact to O(h^4); otherwise fd = D(h), since extrapolating a
+// rounding-limited difference amplifies its rounding.
 #ifndef TRAJBENCH_DERIVATIVE_CHECK_H_
 #define TRAJBENCH_DERIVATIVE_CHECK_H_
 

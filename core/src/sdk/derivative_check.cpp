@@ -30,7 +30,7 @@ DerivativeCheckReport CompareJacobian(
   DerivativeCheckReport r;
   const int cols = static_cast<int>(z.size());
   const int width = magnitudes ? 2 * rows : rows;
-  std::vector<double> plus(width), minus(width);
+  std::vector<double> plus(width), minus(width), plus2(width), minus2(width);
   for (int j = 0; j < cols; ++j) {
     const double z0 = z[j];
     const double h = options.step * std::max(1.0, std::abs(z0));
@@ -38,6 +38,11 @@ DerivativeCheckReport CompareJacobian(
     bool ok = eval(z, plus.data());
     z[j] = z0 - h;
     ok = ok && eval(z, minus.data());
+    // The same at 2h, for the truncation estimate below.
+    z[j] = z0 + 2 * h;
+    ok = ok && eval(z, plus2.data());
+    z[j] = z0 - 2 * h;
+    ok = ok && eval(z, minus2.data());
     z[j] = z0;
     if (!ok) {
       r.ok = false;
@@ -46,11 +51,25 @@ DerivativeCheckReport CompareJacobian(
       return r;
     }
     for (int i = 0; i < rows; ++i) {
-      const double fd = (plus[i] - minus[i]) / (2 * h);
-      const double a = exact[static_cast<size_t>(i) * cols + j];
       const int k = magnitudes ? rows + i : i;
-      const double e = ErrorMeasure(
-          a, fd, std::max(std::abs(plus[k]), std::abs(minus[k])), h);
+      const double value_scale =
+          std::max({std::abs(plus[k]), std::abs(minus[k]), std::abs(plus2[k]),
+                    std::abs(minus2[k])});
+      // Central differences D(h) = D + c h^2 + ..., so D(2h) - D(h) = 3 c
+      // h^2: when that is far above the rounding of D(h) (about eps |F| /
+      // h), truncation dominates and the Richardson extrapolation
+      // (4 D(h) - D(2h)) / 3, exact to O(h^4), is the better estimate
+      // (Ridders 1982's first tableau step; Press et al., Numerical
+      // Recipes, 5.7). Otherwise D(h) is kept: extrapolating a
+      // rounding-limited difference only amplifies its rounding.
+      constexpr double kEps = 2.220446049250313e-16;
+      const double d1 = (plus[i] - minus[i]) / (2 * h);
+      const double d2 = (plus2[i] - minus2[i]) / (4 * h);
+      const bool truncation =
+          std::abs(d2 - d1) / 3 > 100 * kEps * value_scale / h;
+      const double fd = truncation ? (4 * d1 - d2) / 3 : d1;
+      const double a = exact[static_cast<size_t>(i) * cols + j];
+      const double e = ErrorMeasure(a, fd, value_scale, h);
       ++r.entries_checked;
       if (e > r.max_error || std::isnan(e)) {
         r.max_error = std::isnan(e) ? INFINITY : e;
