@@ -118,6 +118,12 @@ nlohmann::json Sub(const nlohmann::json& r, const char* a, const char* b) {
   return Figure(*it, b);
 }
 
+// The worker JSON's initializer_run object, or null.
+const nlohmann::json* InitRun(const Outcome& o) {
+  auto it = o.result.find("initializer_run");
+  return it == o.result.end() || !it->is_object() ? nullptr : &*it;
+}
+
 nlohmann::json OptionsJson(const OptionList& o) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [k, v] : o) j[k] = v;
@@ -224,9 +230,9 @@ const std::vector<ColumnDef>& ColumnDefs() {
       d.push_back(
           {{k == std::string("status") ? "init_status" : "init_error", "TEXT"},
            [k](const Outcome& o, int) -> nlohmann::json {
-             auto it = o.result.find("initializer_run");
-             if (it == o.result.end() || !it->is_object()) return nullptr;
-             return it->value(k, "");
+             const nlohmann::json* run = InitRun(o);
+             if (run == nullptr) return nullptr;
+             return run->value(k, "");
            }});
     }
     for (auto [col, k] : std::vector<std::pair<const char*, const char*>>{
@@ -237,18 +243,15 @@ const std::vector<ColumnDef>& ColumnDefs() {
              {"guess_clearance_min", "clearance_min"}}) {
       d.push_back({{col, k == std::string("feasible") ? "INTEGER" : "REAL"},
                    [k](const Outcome& o, int) -> nlohmann::json {
-                     auto it = o.result.find("initializer_run");
-                     if (it == o.result.end()) return nullptr;
-                     auto g = it->find("guess");
-                     if (g == it->end()) return nullptr;
-                     return Figure(*g, k);
+                     const nlohmann::json* run = InitRun(o);
+                     return run ? Sub(*run, "guess", k) : nullptr;
                    }});
     }
     d.push_back(
         {{"init_report", "TEXT"}, [](const Outcome& o, int) -> nlohmann::json {
-           auto it = o.result.find("initializer_run");
-           if (it == o.result.end()) return nullptr;
-           return it->value("report", nlohmann::json::object()).dump();
+           const nlohmann::json* run = InitRun(o);
+           if (run == nullptr) return nullptr;
+           return run->value("report", nlohmann::json::object()).dump();
          }});
     fig("iterations", "INTEGER");
     for (const char* m : {"setup_time", "init_time", "solve_time",

@@ -81,6 +81,15 @@ struct Budget {
 template <class Setup>
 bool Solve(Setup& ss, const Budget& b, InitializerReport* report);
 
+// The names of a planner table (a map from name to factory), in order: the
+// choices of the `planner` option.
+template <class Table>
+std::vector<std::string> PlannerNames(const Table& table) {
+  std::vector<std::string> names;
+  for (const auto& entry : table) names.push_back(entry.first);
+  return names;
+}
+
 // When a planner stops: after `time` seconds; after `iterations` checks of
 // the condition (planners check once per iteration; 0: no limit); and,
 // unless `optimize`, at the first exact solution (planners that publish it

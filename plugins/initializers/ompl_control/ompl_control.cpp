@@ -42,7 +42,6 @@
 #include <ompl/control/spaces/RealVectorControlSpace.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -71,12 +70,6 @@ const std::map<std::string, PlannerFactory>& Planners() {
       {"PDST", [](auto si) { return std::make_shared<oc::PDST>(si); }},
   };
   return planners;
-}
-
-std::vector<std::string> PlannerNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, f] : Planners()) names.push_back(name);
-  return names;
 }
 
 // The view's goal region as OMPL's: distance over the goal components.
@@ -122,8 +115,9 @@ class OmplControl final : public InitializerBase {
          "RK4 steps per propagation step",
          {}},
     };
-    for (OptionSpec& o : ompl_init::BudgetOptions("SST", PlannerNames(), "10",
-                                                  "20000", "0.05")) {
+    for (OptionSpec& o :
+         ompl_init::BudgetOptions("SST", ompl_init::PlannerNames(Planners()),
+                                  "10", "20000", "0.05")) {
       m.options.push_back(std::move(o));
     }
     return m;

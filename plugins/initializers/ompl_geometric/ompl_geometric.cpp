@@ -44,7 +44,6 @@
 #include <ompl/geometric/planners/rrt/RRTstar.h>
 #include <ompl/geometric/planners/sst/SST.h>
 
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -86,12 +85,6 @@ const std::map<std::string, PlannerFactory>& Planners() {
   return planners;
 }
 
-std::vector<std::string> PlannerNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, f] : Planners()) names.push_back(name);
-  return names;
-}
-
 class OmplGeometric final : public InitializerBase {
  public:
   static PluginMeta Meta() {
@@ -109,8 +102,9 @@ class OmplGeometric final : public InitializerBase {
          "motion validation resolution, fraction of the space's extent",
          {}},
     };
-    for (OptionSpec& o : ompl_init::BudgetOptions("RRTConnect", PlannerNames(),
-                                                  "2", "0", "0.1")) {
+    for (OptionSpec& o : ompl_init::BudgetOptions(
+             "RRTConnect", ompl_init::PlannerNames(Planners()), "2", "0",
+             "0.1")) {
       m.options.push_back(std::move(o));
     }
     return m;

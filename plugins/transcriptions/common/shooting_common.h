@@ -3,6 +3,7 @@
 #ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_
 #define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_SHOOTING_COMMON_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,25 @@ struct ShootingConfig {
 
 // Appends one segment's steps (all but its end) to a trajectory whose
 // controls are linear from ua to ub over the segment.
+// Adds a point Hessian P ((w + 1) x (w + 1), column-major, over (x, u, t)
+// at t = t_0 + tau (t_f - t_0)) into `block`, whose first w rows and
+// columns are the point's (x, u) and whose row and column `it` is t_f:
+// dt/dt_f = tau, so the t row and column enter scaled by tau.
+inline void ScatterPointHessian(const double* p, int w, int it, double tau,
+                                Eigen::MatrixXd* block) {
+  const int nb = w + 1;
+  Eigen::Map<const Eigen::MatrixXd> P(p, nb, nb);
+  for (int a = 0; a < nb; ++a) {
+    const int qa = a < w ? a : it;
+    const double fa = a < w ? 1.0 : tau;
+    for (int b = 0; b < nb; ++b) {
+      const int qb = b < w ? b : it;
+      const double fb = b < w ? 1.0 : tau;
+      (*block)(qa, qb) += fa * fb * P(a, b);
+    }
+  }
+}
+
 inline void AppendSegment(const SegmentOutput& seg, const double* ua,
                           const double* ub, Trajectory* tr) {
   const int nu = tr->nu;

@@ -359,18 +359,7 @@ class MultipleShootingNlp final : public TranscribedNlp {
                                          z + k * w_ + nx_, zero_mu_.data(), 0.0,
                                          lambda + PathRow(k), ph_.data());
     if (s != EvalStatus::kOk) return Fail(s);
-    const int nb = w_ + 1;
-    Eigen::Map<const Eigen::MatrixXd> P(ph_.data(), nb, nb);
-    const double tk = tau_[k];
-    for (int a = 0; a < nb; ++a) {
-      const int qa = a < w_ ? a : it;
-      const double fa = a < w_ ? 1.0 : tk;
-      for (int b = 0; b < nb; ++b) {
-        const int qb = b < w_ ? b : it;
-        const double fb = b < w_ ? 1.0 : tk;
-        (*block)(qa, qb) += fa * fb * P(a, b);
-      }
-    }
+    shooting::ScatterPointHessian(ph_.data(), w_, it, tau_[k], block);
     return EvalStatus::kOk;
   }
 

@@ -470,18 +470,7 @@ class SingleShootingNlp final : public TranscribedNlp {
                                          z + k * nu_, zero_mu_.data(), 0.0,
                                          lambda + PathRow(k), ph_.data());
     if (s != EvalStatus::kOk) return Fail(s);
-    const int w = nx_ + nu_, nb = w + 1;
-    Eigen::Map<const Eigen::MatrixXd> P(ph_.data(), nb, nb);
-    const double tk = tau_[k];
-    for (int a = 0; a < nb; ++a) {
-      const int qa = a < w ? a : it;
-      const double fa = a < w ? 1.0 : tk;
-      for (int b = 0; b < nb; ++b) {
-        const int qb = b < w ? b : it;
-        const double fb = b < w ? 1.0 : tk;
-        (*block)(qa, qb) += fa * fb * P(a, b);
-      }
-    }
+    shooting::ScatterPointHessian(ph_.data(), nx_ + nu_, it, tau_[k], block);
     return EvalStatus::kOk;
   }
 
