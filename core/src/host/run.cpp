@@ -232,9 +232,6 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     }
     auto init_end = Clock::now();
     r.timing.init = Seconds(init_start, init_end);
-    // The guess is measured like a solution: its defect, re-simulation,
-    // violations and obstacle clearance, from the trajectory alone.
-    r.guess_metrics = ComputeMetrics(*problem, guess, spec.metric_options);
 
     std::unique_ptr<TranscribedNlp> nlp(
         transcription->Transcribe(*problem, grid, guess, &error));
@@ -258,6 +255,10 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     solver->Solve(timed, spec.settings, &solved);
     r.timing.solve = Seconds(solve_start, Clock::now());
     r.timing.solver = r.timing.solve - r.timing.callback;
+    // The guess is measured like a solution: its defect, re-simulation,
+    // violations and obstacle clearance, from the trajectory alone. After
+    // the solve, so that no timed phase includes it.
+    r.guess_metrics = ComputeMetrics(*problem, guess, spec.metric_options);
     r.status = solved.status;
     r.native_code = solved.native_code;
     r.native_message = solved.native_message;
