@@ -75,13 +75,19 @@ class Marionette {
     ProblemInfo info;
     info.description = Meta().description;
     info.state_names = {"qhx", "qhy"};
-    for (int i = 1; i <= kMasses; ++i) {
-      info.state_names.push_back("p" + std::to_string(i) + "x");
-      info.state_names.push_back("p" + std::to_string(i) + "y");
-    }
-    for (int i = 1; i <= kMasses; ++i) {
-      info.state_names.push_back("v" + std::to_string(i) + "x");
-      info.state_names.push_back("v" + std::to_string(i) + "y");
+    // Appended, not "p" + std::to_string(i): GCC 12 warns falsely
+    // (-Wrestrict, GCC bug 105329) on that operator+ when inlined here.
+    auto name = [](char kind, int i, char axis) {
+      std::string n(1, kind);
+      n += std::to_string(i);
+      n += axis;
+      return n;
+    };
+    for (char kind : {'p', 'v'}) {
+      for (int i = 1; i <= kMasses; ++i) {
+        info.state_names.push_back(name(kind, i, 'x'));
+        info.state_names.push_back(name(kind, i, 'y'));
+      }
     }
     info.state_units.assign(2 + 2 * kMasses, "m");
     info.state_units.resize(kStates, "m/s");

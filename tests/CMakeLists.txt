@@ -30,6 +30,7 @@ trajbench_add_plugin(test_problems
 add_executable(trajbench_tests
   derivative_test.cpp
   second_order_test.cpp
+  point_hessian_test.cpp
   hermite_simpson_test.cpp
   loader_test.cpp
   options_test.cpp

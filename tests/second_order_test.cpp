@@ -3,67 +3,122 @@
 // no problem of the library uses yet: the gradient against differences of
 // the value, the Hessian against differences of the gradient (relative
 // 1e-6, as derivative_check.h measures). Inputs enter through different
-// subsets of the three variables, so the structural masks (outer products
-// over the inputs a scalar depends on) are exercised too.
+// subsets of the three variables, so the structural masks are exercised
+// too; twice, as SecondOrder<3> (dense outer products) and as three inputs
+// of SecondOrder<9> (outer products over the mask's indices).
+//
+// HessianPattern (hessian_pattern.h) on the same expressions: an input is in
+// its nonlinear set exactly when the Hessian's row of that input is nonzero
+// (at a point where no second derivative vanishes by accident).
 #include "trajbench/second_order.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
-#include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
+
+#include "trajbench/hessian_pattern.h"
 
 namespace trajbench {
 namespace {
 
-using S = SecondOrder<3>;
-using Fn = std::function<S(const S&, const S&, const S&)>;
-
-S Eval(const Fn& f, const double* z) {
-  return f(S::Variable(z[0], 0), S::Variable(z[1], 1), S::Variable(z[2], 2));
-}
+// A SecondOrder<n> whose three test inputs are z_{index[0..2]}.
+template <int n, int i0, int i1, int i2>
+struct Layout {
+  using S = SecondOrder<n>;
+  static constexpr int kN = n;
+  static constexpr std::array<int, 3> kIndex = {i0, i1, i2};
+};
+using Dense = Layout<3, 0, 1, 2>;
+using Sparse = Layout<9, 1, 4, 8>;
+static_assert(!Dense::S::kSparseLoops && Sparse::S::kSparseLoops);
 
 double Error(double exact, double fd) {
   return std::abs(exact - fd) / std::max(1.0, std::abs(fd));
 }
 
-void Check(const std::string& name, const Fn& f) {
+template <class L, class F>
+typename L::S Eval(F&& f, const double* z) {
+  using S = typename L::S;
+  return f(S::Variable(z[0], L::kIndex[0]), S::Variable(z[1], L::kIndex[1]),
+           S::Variable(z[2], L::kIndex[2]));
+}
+
+template <class L, class F>
+void CheckType(const std::string& name, F&& f) {
+  using S = typename L::S;
   const double z0[3] = {0.31, -0.47, 0.62};
-  const S at = Eval(f, z0);
+  const S at = Eval<L>(f, z0);
+  const auto& k = L::kIndex;
   for (int j = 0; j < 3; ++j) {
     const double h = 1e-6;
     double zp[3] = {z0[0], z0[1], z0[2]}, zm[3] = {z0[0], z0[1], z0[2]};
     zp[j] += h;
     zm[j] -= h;
-    const S p = Eval(f, zp), m = Eval(f, zm);
-    EXPECT_LT(Error(at.g[j], (p.v - m.v) / (2 * h)), 1e-6)
+    const S p = Eval<L>(f, zp), m = Eval<L>(f, zm);
+    EXPECT_LT(Error(at.g[k[j]], (p.v - m.v) / (2 * h)), 1e-6)
         << name << ": d/dz" << j;
     for (int i = 0; i < 3; ++i) {
-      EXPECT_LT(Error(at.Hessian(i, j), (p.g[i] - m.g[i]) / (2 * h)), 1e-6)
+      EXPECT_LT(
+          Error(at.Hessian(k[i], k[j]), (p.g[k[i]] - m.g[k[i]]) / (2 * h)),
+          1e-6)
           << name << ": d2/dz" << i << "dz" << j;
     }
   }
-  // Entries outside the inputs the result depends on are zero.
-  for (int i = 0; i < 3; ++i) {
+  // Entries outside the inputs the result depends on are zero (and those of
+  // inputs that are not test inputs at all).
+  for (int i = 0; i < L::kN; ++i) {
     if ((at.m >> i) & 1) continue;
     EXPECT_EQ(at.g[i], 0.0) << name;
-    for (int j = 0; j < 3; ++j) EXPECT_EQ(at.Hessian(i, j), 0.0) << name;
+    for (int j = 0; j < L::kN; ++j) {
+      EXPECT_EQ(at.Hessian(i, j), 0.0) << name;
+    }
   }
 }
 
+// The pattern's nonlinear set against the nonzero rows of the Hessian.
+template <class F>
+void CheckPattern(const std::string& name, F&& f) {
+  const double z0[3] = {0.31, -0.47, 0.62};
+  using P = HessianPattern;
+  const P pat =
+      f(P::Variable(z0[0], 0), P::Variable(z0[1], 1), P::Variable(z0[2], 2));
+  const Dense::S at = Eval<Dense>(f, z0);
+  EXPECT_DOUBLE_EQ(pat.value(), at.value()) << name;
+  for (int i = 0; i < 3; ++i) {
+    bool row = false;
+    for (int j = 0; j < 3; ++j) row |= at.Hessian(i, j) != 0.0;
+    EXPECT_EQ(((pat.nl >> i) & 1) != 0, row) << name << ": input " << i;
+    EXPECT_EQ(((pat.lin >> i) & 1) != 0, at.g[i] != 0.0) << name;
+  }
+}
+
+template <class F>
+void Check(const std::string& name, F&& f) {
+  CheckType<Dense>(name, f);
+  CheckType<Sparse>(name, f);
+  CheckPattern(name, f);
+}
+
 TEST(SecondOrder, ArithmeticMatchesCentralDifferences) {
-  Check("a*b", [](const S& a, const S& b, const S&) { return a * b; });
-  Check("a*b*c", [](const S& a, const S& b, const S& c) { return a * b * c; });
-  Check("a/b", [](const S& a, const S& b, const S&) { return a / b; });
-  Check("2/c", [](const S&, const S&, const S& c) { return 2.0 / c; });
-  Check("c/2+1-a",
-        [](const S& a, const S&, const S& c) { return c / 2.0 + 1.0 - a; });
-  Check("3-a*a", [](const S& a, const S&, const S&) { return 3.0 - a * a; });
-  Check("-(a*c)+b",
-        [](const S& a, const S& b, const S& c) { return -(a * c) + b; });
-  Check("compound", [](const S& a, const S& b, const S& c) {
-    S s = a;
+  Check("a*b", [](const auto& a, const auto& b, const auto&) { return a * b; });
+  Check("a*b*c",
+        [](const auto& a, const auto& b, const auto& c) { return a * b * c; });
+  Check("a/b", [](const auto& a, const auto& b, const auto&) { return a / b; });
+  Check("2/c", [](const auto&, const auto&, const auto& c) { return 2.0 / c; });
+  Check("c/2+1-a", [](const auto& a, const auto&, const auto& c) {
+    return c / 2.0 + 1.0 - a;
+  });
+  Check("3-a*a",
+        [](const auto& a, const auto&, const auto&) { return 3.0 - a * a; });
+  Check("-(a*c)+b", [](const auto& a, const auto& b, const auto& c) {
+    return -(a * c) + b;
+  });
+  Check("compound", [](const auto& a, const auto& b, const auto& c) {
+    auto s = a;
     s *= b;
     s += c * c;
     s -= 0.5 * a;
@@ -75,44 +130,58 @@ TEST(SecondOrder, ArithmeticMatchesCentralDifferences) {
     return s;
   });
   // A constant factor takes the shortcut of the product.
-  Check("const*b", [](const S&, const S& b, const S&) { return S(2.5) * b; });
+  Check("const*b", [](const auto&, const auto& b, const auto&) {
+    using T = std::decay_t<decltype(b)>;
+    return T(2.5) * b;
+  });
+}
+
+// phi(x) by name, for any of the scalar types.
+template <class T>
+T Unary(const std::string& name, const T& x) {
+  if (name == "sin") return sin(x);
+  if (name == "cos") return cos(x);
+  if (name == "tan") return tan(x);
+  if (name == "exp") return exp(x);
+  if (name == "log") return log(x);
+  if (name == "sqrt") return sqrt(x);
+  if (name == "tanh") return tanh(x);
+  if (name == "sinh") return sinh(x);
+  if (name == "cosh") return cosh(x);
+  if (name == "atan") return atan(x);
+  if (name == "asin") return asin(x);
+  if (name == "acos") return acos(x);
+  if (name == "abs") return abs(x - 1.0);
+  if (name == "fabs") return fabs(x);
+  return pow(x, 2.5);
 }
 
 TEST(SecondOrder, FunctionsMatchCentralDifferences) {
   // Arguments that depend on two or three inputs nonlinearly.
-  auto arg = [](const S& a, const S& b, const S& c) {
+  auto arg = [](const auto& a, const auto& b, const auto& c) {
     return 0.2 + 0.5 * a * b + 0.3 * c;
   };
-  const std::vector<std::pair<std::string, std::function<S(const S&)>>> unary =
-      {{"sin", [](const S& x) { return sin(x); }},
-       {"cos", [](const S& x) { return cos(x); }},
-       {"tan", [](const S& x) { return tan(x); }},
-       {"exp", [](const S& x) { return exp(x); }},
-       {"log", [](const S& x) { return log(x); }},
-       {"sqrt", [](const S& x) { return sqrt(x); }},
-       {"tanh", [](const S& x) { return tanh(x); }},
-       {"sinh", [](const S& x) { return sinh(x); }},
-       {"cosh", [](const S& x) { return cosh(x); }},
-       {"atan", [](const S& x) { return atan(x); }},
-       {"asin", [](const S& x) { return asin(x); }},
-       {"acos", [](const S& x) { return acos(x); }},
-       {"abs", [](const S& x) { return abs(x - 1.0); }},
-       {"fabs", [](const S& x) { return fabs(x); }},
-       {"pow", [](const S& x) { return pow(x, 2.5); }}};
-  for (const auto& [name, phi] : unary) {
-    Check(name, [&](const S& a, const S& b, const S& c) {
-      return phi(arg(a, b, c));
+  for (const std::string name :
+       {"sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "sinh", "cosh",
+        "atan", "asin", "acos", "abs", "fabs", "pow"}) {
+    Check(name, [&](const auto& a, const auto& b, const auto& c) {
+      return Unary(name, arg(a, b, c));
     });
   }
-  Check("atan2", [&](const S& a, const S& b, const S& c) {
+  Check("atan2", [&](const auto& a, const auto& b, const auto& c) {
     return atan2(a * c + 0.1, b - c);
   });
-  Check("hypot", [&](const S& a, const S& b, const S& c) {
+  Check("hypot", [&](const auto& a, const auto& b, const auto& c) {
     return hypot(a * b, c + 0.2);
   });
   // Functions of disjoint inputs, multiplied: cross terms only.
-  Check("sin(a)*exp(c)",
-        [](const S& a, const S&, const S& c) { return sin(a) * exp(c); });
+  Check("sin(a)*exp(c)", [](const auto& a, const auto&, const auto& c) {
+    return sin(a) * exp(c);
+  });
+  // Piecewise linear of a linear argument: no second derivatives at all.
+  Check("abs(a-2b)", [](const auto& a, const auto& b, const auto&) {
+    return abs(a - 2.0 * b);
+  });
 }
 
 }  // namespace

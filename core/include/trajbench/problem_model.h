@@ -56,11 +56,15 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
+#include <vector>
 
+#include "trajbench/hessian_pattern.h"
 #include "trajbench/options.h"
 #include "trajbench/plugin_meta.h"
 #include "trajbench/problem.h"
@@ -152,7 +156,12 @@ class OcpProblem final : public Problem {
     if (!problem.empty()) {
       throw std::logic_error("problem '" + info_.name + "': " + problem);
     }
+    FindHessianInputs();
   }
+
+  // The entries of z = (x, u, t) on which the point Hessian can be nonzero,
+  // increasing (all kNz for a model with Hessian hooks).
+  const std::vector<int>& hessian_inputs() const { return active_; }
 
   const Model& model() const { return model_; }
   const ProblemInfo& info() const noexcept override { return info_; }
@@ -262,26 +271,7 @@ class OcpProblem final : public Problem {
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
-            Vec<AD2, kNx> xs;
-            Vec<AD2, kNu> us;
-            for (int j = 0; j < kNx; ++j) xs(j) = AD2::Variable(x[j], j);
-            for (int j = 0; j < kNu; ++j) us(j) = AD2::Variable(u[j], kNx + j);
-            const AD2 ts = AD2::Variable(t, kNz - 1);
-            AD2 s;
-            Vec<AD2, kNx> f = model_.Dynamics(ts, xs, us);
-            for (int r = 0; r < kNx; ++r) {
-              if (mu[r] != 0.0) s.AddScaled(mu[r], f(r));
-            }
-            if (w != 0.0) s.AddScaled(w, model_.RunningCost(ts, xs, us));
-            if constexpr (kNc > 0) {
-              if (nu != nullptr) {
-                Vec<AD2, kNc> c = model_.PathConstraints(ts, xs, us);
-                for (int r = 0; r < kNc; ++r) {
-                  if (nu[r] != 0.0) s.AddScaled(nu[r], c(r));
-                }
-              }
-            }
-            Unpack<kNz>(s, hess);
+            CompressedHessian<SmallestSize(1)>(t, x, u, mu, w, nu, hess);
           }
         },
         hess, kNz * kNz, nullptr, 0);
@@ -333,7 +323,6 @@ class OcpProblem final : public Problem {
 
  private:
   using AD1 = Eigen::AutoDiffScalar<Vec<double, kNz>>;
-  using AD2 = SecondOrder<kNz>;
 
   static Vec<double, kNx> MapX(const double* x) {
     return Eigen::Map<const Vec<double, kNx>>(x);
@@ -354,6 +343,114 @@ class OcpProblem final : public Problem {
       z(j) = AD1(v, kNz, j);
     }
     return z;
+  }
+
+  // The sizes of SecondOrder that PointHessian instantiates: the smallest
+  // of 1, 2, 3, 4, 6, 8, 12, ... that is at least n, or kNz.
+  static constexpr int SmallestSize(int n) {
+    int k = 1;
+    while (k < n) k = k < 4 ? k + 1 : (k % 3 == 0 ? k / 3 * 4 : k / 2 * 3);
+    return k < kNz ? k : kNz;
+  }
+
+  // The Hessian of mu^T f + w L + nu^T c in z over the inputs active_ only
+  // (the other rows and columns are zero, hessian_pattern.h), by
+  // SecondOrder<K> with K the first instantiated size >= their number: the
+  // cost of a SecondOrder operation grows as K^2 (cart-pole's 6 entries of
+  // z enter through 3).
+  template <int K>
+  void CompressedHessian(double t, const double* x, const double* u,
+                         const double* mu, double w, const double* nu,
+                         double* hess) const {
+    const int count = static_cast<int>(active_.size());
+    if constexpr (K < kNz) {
+      if (count > K) {
+        CompressedHessian<SmallestSize(K + 1)>(t, x, u, mu, w, nu, hess);
+        return;
+      }
+    }
+    using T = SecondOrder<K>;
+    Vec<T, kNz> z;
+    for (int j = 0; j < kNz; ++j) {
+      z(j) = T(j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t));
+    }
+    for (int p = 0; p < count; ++p) {
+      z(active_[p]) = T::Variable(z(active_[p]).v, p);
+    }
+    const Vec<T, kNx> xs = z.template head<kNx>();
+    const Vec<T, kNu> us = z.template segment<kNu>(kNx);
+    const T& ts = z(kNz - 1);
+    T s;
+    Vec<T, kNx> f = model_.Dynamics(ts, xs, us);
+    for (int r = 0; r < kNx; ++r) {
+      if (mu[r] != 0.0) s.AddScaled(mu[r], f(r));
+    }
+    if (w != 0.0) s.AddScaled(w, model_.RunningCost(ts, xs, us));
+    if constexpr (kNc > 0) {
+      if (nu != nullptr) {
+        Vec<T, kNc> c = model_.PathConstraints(ts, xs, us);
+        for (int r = 0; r < kNc; ++r) {
+          if (nu[r] != 0.0) s.AddScaled(nu[r], c(r));
+        }
+      }
+    }
+    std::fill(hess, hess + kNz * kNz, 0.0);
+    for (int q = 0; q < count; ++q) {
+      for (int p = 0; p < count; ++p) {
+        hess[active_[q] * kNz + active_[p]] = s.Hessian(p, q);
+      }
+    }
+  }
+
+  // active_: the union of the nonlinear inputs of every f_r, L and c_r
+  // (hessian_pattern.h) at a few points, so that a branch on an argument
+  // (the same branch almost everywhere) is seen from both sides: the
+  // midpoint of each finite box [lower, upper] (of x and u; else 0) and two
+  // points at 1/5 and 3/4 of it (else -0.6 and 0.8), at the matching
+  // fractions of the horizon. A model that throws there keeps every input.
+  void FindHessianInputs() {
+    active_.clear();
+    std::uint64_t mask = 0;
+    bool all = kNz > 64;
+    if constexpr (requires(const Model& m, HessianTerms<kNz>& h,
+                           const double* p) { m.PointHessian(h, p, 0.0, p); }) {
+      all = true;
+    }
+    const double tf = std::isfinite(info_.final_time) ? info_.final_time
+                                                      : info_.initial_time + 1;
+    for (double frac : {0.5, 0.2, 0.75}) {
+      if (all) break;
+      auto pick = [&](double lo, double hi) {
+        if (std::isfinite(lo) && std::isfinite(hi))
+          return lo + frac * (hi - lo);
+        return frac == 0.5 ? 0.0 : (frac < 0.5 ? -0.6 : 0.8);
+      };
+      using P = HessianPattern;
+      Vec<P, kNx> xs;
+      Vec<P, kNu> us;
+      for (int j = 0; j < kNx; ++j) {
+        xs(j) = P::Variable(pick(info_.x_lower[j], info_.x_upper[j]), j);
+      }
+      for (int j = 0; j < kNu; ++j) {
+        us(j) = P::Variable(pick(info_.u_lower[j], info_.u_upper[j]), kNx + j);
+      }
+      const P ts = P::Variable(
+          info_.initial_time + frac * (tf - info_.initial_time), kNz - 1);
+      try {
+        const Vec<P, kNx> f = model_.Dynamics(ts, xs, us);
+        for (int r = 0; r < kNx; ++r) mask |= f(r).nl;
+        mask |= model_.RunningCost(ts, xs, us).nl;
+        if constexpr (kNc > 0) {
+          const Vec<P, kNc> c = model_.PathConstraints(ts, xs, us);
+          for (int r = 0; r < kNc; ++r) mask |= c(r).nl;
+        }
+      } catch (...) {
+        all = true;
+      }
+    }
+    for (int j = 0; j < kNz; ++j) {
+      if (all || (mask >> j & 1)) active_.push_back(j);
+    }
   }
 
   // The full column-major Hessian from the packed lower triangle.
@@ -379,13 +476,24 @@ class OcpProblem final : public Problem {
           std::string(what) + " of '" + info_.name + "' threw";
       return EvalStatus::kFatal;
     }
-    for (int i = 0; out1 != nullptr && i < n1; ++i) {
-      if (!std::isfinite(out1[i])) return NonFinite(what, t);
-    }
-    for (int i = 0; out2 != nullptr && i < n2; ++i) {
-      if (!std::isfinite(out2[i])) return NonFinite(what, t);
+    if ((out1 != nullptr && !AllFinite(out1, n1)) ||
+        (out2 != nullptr && !AllFinite(out2, n2))) {
+      return NonFinite(what, t);
     }
     return EvalStatus::kOk;
+  }
+
+  // Whether no entry is Inf or NaN (all exponent bits set), without a
+  // branch per entry: an OR over the entries, which vectorizes (a point
+  // Hessian has nz^2 of them).
+  static bool AllFinite(const double* v, int n) {
+    constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+    std::uint64_t bad = 0;
+    for (int i = 0; i < n; ++i) {
+      bad |= static_cast<std::uint64_t>(
+          (std::bit_cast<std::uint64_t>(v[i]) & kExponent) == kExponent);
+    }
+    return bad == 0;
   }
 
   EvalStatus NonFinite(const char* what, double t) const {
@@ -397,6 +505,7 @@ class OcpProblem final : public Problem {
 
   Model model_;
   ProblemInfo info_;
+  std::vector<int> active_;  // See hessian_inputs().
 };
 
 }  // namespace trajbench

@@ -18,8 +18,9 @@
 // bit mask, structural: the union of its operands' sets), and the gradient
 // and Hessian are zero outside it. The outer products g_u g_v^T, the part of
 // a product or a function that does not vectorize, run over that set only:
-// model expressions mostly depend on few of the n inputs (cart-pole's
-// accelerations on q, q' and u of the 6). With n > 64 every input counts.
+// model expressions mostly depend on few of the n inputs (a marionette
+// spring on 4 of its 44). Below 8 inputs (the dense loops unroll and are
+// cheaper than the set's indices) and above 64 every input counts.
 #ifndef TRAJBENCH_SECOND_ORDER_H_
 #define TRAJBENCH_SECOND_ORDER_H_
 
@@ -34,7 +35,10 @@ template <int n>
 struct SecondOrder {
   static constexpr int kTri = n * (n + 1) / 2;
   using Mask = std::uint64_t;
-  static constexpr bool kMasked = n <= 64;
+  static constexpr bool kMasked = n <= 64;  // m is tracked.
+  // Below 8 inputs the dense outer products (fixed trip counts, unrolled)
+  // are cheaper than extracting the indices of the mask.
+  static constexpr bool kSparseLoops = kMasked && n >= 8;
   double v = 0.0;
   Mask m = 0;  // Inputs this scalar depends on.
   double g[n] = {};
@@ -139,16 +143,9 @@ struct SecondOrder {
     for (int i = 0; i < n; ++i) r.g[i] = a.v * b.g[i] + b.v * a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = a.v * b.h[k] + b.v * a.h[k];
     if (a.m == 0 || b.m == 0) return r;  // A constant factor.
-    int idx[n];
-    const int c = Indices(r.m, idx);
-    for (int p = 0; p < c; ++p) {
-      const int i = idx[p];
-      double* hi = r.h + i * (i + 1) / 2;
-      for (int q = 0; q <= p; ++q) {
-        const int j = idx[q];
-        hi[j] += a.g[i] * b.g[j] + a.g[j] * b.g[i];
-      }
-    }
+    r.ForPairs(r.m, [&](int i, int j, double* hij) {
+      *hij += a.g[i] * b.g[j] + a.g[j] * b.g[i];
+    });
     return r;
   }
   friend SecondOrder operator/(const SecondOrder& a, const SecondOrder& b) {
@@ -163,14 +160,8 @@ struct SecondOrder {
     r.m = a.m;
     for (int i = 0; i < n; ++i) r.g[i] = f1 * a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = f1 * a.h[k];
-    int idx[n];
-    const int c = Indices(r.m, idx);
-    for (int p = 0; p < c; ++p) {
-      const int i = idx[p];
-      const double gi = f2 * a.g[i];
-      double* hi = r.h + i * (i + 1) / 2;
-      for (int q = 0; q <= p; ++q) hi[idx[q]] += gi * a.g[idx[q]];
-    }
+    r.ForPairs(
+        r.m, [&](int i, int j, double* hij) { *hij += f2 * a.g[i] * a.g[j]; });
     return r;
   }
   // phi(a, b) from its value, gradient (fa, fb) and Hessian (faa, fab, fbb).
@@ -182,30 +173,31 @@ struct SecondOrder {
     r.m = a.m | b.m;
     for (int i = 0; i < n; ++i) r.g[i] = fa * a.g[i] + fb * b.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = fa * a.h[k] + fb * b.h[k];
-    int idx[n];
-    const int c = Indices(r.m, idx);
-    for (int p = 0; p < c; ++p) {
-      const int i = idx[p];
-      double* hi = r.h + i * (i + 1) / 2;
-      for (int q = 0; q <= p; ++q) {
-        const int j = idx[q];
-        hi[j] += faa * a.g[i] * a.g[j] +
-                 fab * (a.g[i] * b.g[j] + a.g[j] * b.g[i]) +
-                 fbb * b.g[i] * b.g[j];
-      }
-    }
+    r.ForPairs(r.m, [&](int i, int j, double* hij) {
+      *hij += faa * a.g[i] * a.g[j] +
+              fab * (a.g[i] * b.g[j] + a.g[j] * b.g[i]) + fbb * b.g[i] * b.g[j];
+    });
     return r;
   }
 
-  // The inputs in `mask`, increasing, into idx; returns their number.
-  static int Indices(Mask mask, int* idx) {
-    if constexpr (!kMasked) {
-      for (int i = 0; i < n; ++i) idx[i] = i;
-      return n;
+  // Calls f(i, j, &h_ij) for every pair j <= i of the inputs in `mask`
+  // (every input without kSparseLoops), of this scalar's packed triangle h.
+  template <class F>
+  void ForPairs(Mask mask, F&& f) {
+    if constexpr (!kSparseLoops) {
+      (void)mask;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j <= i; ++j) f(i, j, &h[i * (i + 1) / 2 + j]);
+      }
     } else {
+      int idx[n];
       int c = 0;
       for (; mask != 0; mask &= mask - 1) idx[c++] = std::countr_zero(mask);
-      return c;
+      for (int p = 0; p < c; ++p) {
+        const int i = idx[p];
+        double* hi = h + i * (i + 1) / 2;
+        for (int q = 0; q <= p; ++q) f(i, idx[q], &hi[idx[q]]);
+      }
     }
   }
 

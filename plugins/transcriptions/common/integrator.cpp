@@ -55,34 +55,19 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   stages_ = static_cast<int>(b_.size());
   implicit_ = a_(0, 0) != 0.0;  // One-stage implicit methods only.
   f_.resize(nx_);
-  l_grad_.resize(nz_);
   x_.resize(nx_);
   xi_.resize(nx_);
   ui_.resize(nu_);
   sum_k_.resize(nx_);
   jac_.resize(nx_, nz_);
   k_.assign(stages_, Eigen::VectorXd::Zero(nx_));
-  dk_.assign(stages_, Eigen::MatrixXd::Zero(nx_, nq_));
   X_.resize(nx_, nq_);
-  dxi_.resize(nx_, nq_);
-  dui_.resize(nu_, nq_);
   rhs_.resize(nx_, nq_);
+  dk_solved_.resize(nx_, nq_);
   newton_m_.resize(nx_, nx_);
-  dti_.resize(nq_);
-  dh_.resize(nq_);
-  dl_.resize(nq_);
   lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(nx_);
   newton_step_.resize(nx_);
   newton_rhs_.resize(nx_);
-  StageRecord r;
-  r.y.resize(nx_);
-  r.u.resize(nu_);
-  r.lgrad.resize(nz_);
-  r.jac.resize(nx_, nz_);
-  r.z.resize(nz_, nq_);
-  r.dk.resize(nx_, nq_);
-  r.dl.resize(nq_);
-  records_.assign(static_cast<size_t>(substeps_) * stages_, r);
   kbar_.assign(stages_, Eigen::VectorXd::Zero(nx_));
   xbar_.resize(nx_);
   xbar_next_.resize(nx_);
@@ -90,6 +75,7 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   adj_rhs_.resize(nx_);
   point_hess_.resize(nz_ * nz_);
   pz_.resize(nz_, nq_);
+  hrow_.resize(nq_, nq_);
   c_row_.resize(nq_);
 }
 
@@ -99,56 +85,69 @@ void SegmentIntegrator::Prepare(SegmentOutput* out) const {
   out->dcost = Eigen::RowVectorXd::Zero(nq_);
   out->times.assign(substeps_ + 1, 0.0);
   out->states.assign(substeps_ + 1, Eigen::VectorXd::Zero(nx_));
+  StageRecord r;
+  r.y = Eigen::VectorXd::Zero(nx_);
+  r.u = Eigen::VectorXd::Zero(nu_);
+  r.lgrad = Eigen::VectorXd::Zero(nz_);
+  r.jac = RowMatrix::Zero(nx_, nz_);
+  r.zy = RowMatrix::Zero(nx_, nq_);
+  r.dk = RowMatrix::Zero(nx_, nq_);
+  r.dl = Eigen::RowVectorXd::Zero(nq_);
+  out->stages.assign(static_cast<size_t>(substeps_) * stages_, r);
 }
 
 EvalStatus SegmentIntegrator::F(double t, const Eigen::VectorXd& x,
-                                const Eigen::VectorXd& u, bool jac,
+                                const Eigen::VectorXd& u, double* jac,
                                 std::string* error) {
-  EvalStatus s = problem_.Dynamics(t, x.data(), u.data(), f_.data(),
-                                   jac ? jac_.data() : nullptr);
+  EvalStatus s = problem_.Dynamics(t, x.data(), u.data(), f_.data(), jac);
   if (s != EvalStatus::kOk) *error = problem_.last_error();
   return s;
 }
+
+namespace {
+// y += a x, n entries. The sensitivity matrices are a few entries wide
+// (nq = nx + 2 nu + 1): plain loops over contiguous rows, where Eigen's
+// run-time-sized products spend more in dispatch than in arithmetic.
+inline void Axpy(int n, double a, const double* x, double* y) {
+  for (int c = 0; c < n; ++c) y[c] += a * x[c];
+}
+}  // namespace
 
 EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
                                         double tau_b, const double* xa,
                                         const double* ua, const double* ub,
                                         bool derivatives, SegmentOutput* out,
                                         std::string* error) {
-  return Run(t0, span, tau_a, tau_b, xa, ua, ub, derivatives, false, out,
-             error);
-}
-
-EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
-                                  double tau_b, const double* xa,
-                                  const double* ua, const double* ub,
-                                  bool derivatives, bool record,
-                                  SegmentOutput* out, std::string* error) {
   const int M = substeps_;
+  const int nx = nx_, nu = nu_, nz = nz_, nq = nq_;
   const double dtau = (tau_b - tau_a) / M;
   const double h = dtau * span;
-  const Eigen::Map<const Eigen::VectorXd> Ua(ua, nu_), Ub(ub, nu_);
-  x_ = Eigen::Map<const Eigen::VectorXd>(xa, nx_);
+  const Eigen::Map<const Eigen::VectorXd> Ua(ua, nu), Ub(ub, nu);
+  x_ = Eigen::Map<const Eigen::VectorXd>(xa, nx);
   out->cost = 0;
+  out->dtau = dtau;
+  out->h = h;
   // Sized on the first call, then only overwritten: no allocation per
   // evaluation (an Eigen vector copied into a vector would allocate).
-  if (out->times.size() != static_cast<size_t>(M) + 1) {
-    out->times.assign(M + 1, 0.0);
-    out->states.assign(M + 1, Eigen::VectorXd::Zero(nx_));
+  if (out->times.size() != static_cast<size_t>(M) + 1 ||
+      (derivatives && out->stages.size() != static_cast<size_t>(M) * stages_)) {
+    Prepare(out);
   }
-  const int iS = nx_ + 2 * nu_;  // Column of S in q.
+  const int iS = nx + 2 * nu;  // Column of S in q.
+  double* X = X_.data();       // dx_j/dq, row-major nx x nq.
+  double* dcost = out->dcost.data();
   if (derivatives) {
     X_.setZero();
-    X_.leftCols(nx_).setIdentity();
-    out->dcost.setZero(nq_);
-    dh_.setZero();
-    dh_(iS) = dtau;
+    for (int r = 0; r < nx; ++r) X[r * nq + r] = 1.0;
+    out->dcost.setZero();
   }
   for (int j = 0; j < M; ++j) {
     const double tj = t0 + (tau_a + j * dtau) * span;
     out->times[j] = tj;
     out->states[j] = x_;
     double step_cost = 0;
+    StageRecord* rec =
+        derivatives ? &out->stages[static_cast<size_t>(j) * stages_] : nullptr;
     for (int i = 0; i < stages_; ++i) {
       const double ti = tj + c_(i) * h;
       const double theta = (j + c_(i)) / M;
@@ -158,21 +157,21 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
       if (implicit_) {
         // Newton on r(k) = k - f(t_i, x + h a k, u_i), from k = f(t_i, x, u_i).
         const double a = a_(i, i);
-        EvalStatus s = F(ti, xi_, ui_, false, error);
+        EvalStatus s = F(ti, xi_, ui_, nullptr, error);
         if (s != EvalStatus::kOk) return s;
         k_[i] = f_;
         bool converged = false;
         for (int it = 0; it < newton_max_; ++it) {
           Eigen::VectorXd& y = sum_k_;
           y = xi_ + h * a * k_[i];
-          s = F(ti, y, ui_, true, error);
+          s = F(ti, y, ui_, jac_.data(), error);
           if (s != EvalStatus::kOk) return s;
           const double res = (k_[i] - f_).lpNorm<Eigen::Infinity>();
           if (res <= newton_tol_ * (1 + k_[i].lpNorm<Eigen::Infinity>())) {
             converged = true;
             break;
           }
-          newton_m_ = -h * a * jac_.leftCols(nx_);
+          newton_m_ = -h * a * jac_.leftCols(nx);
           newton_m_.diagonal().array() += 1.0;
           lu_.compute(newton_m_);
           // Into preallocated vectors: no temporaries per iteration.
@@ -189,72 +188,62 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
         }
         xi_ += h * a * k_[i];
       }
-      // f, its Jacobian and L at the stage.
-      EvalStatus s = F(ti, xi_, ui_, derivatives, error);
+      // f, its Jacobian and L at the stage (into the stage's record).
+      EvalStatus s =
+          F(ti, xi_, ui_, derivatives ? rec[i].jac.data() : nullptr, error);
       if (s != EvalStatus::kOk) return s;
       if (!implicit_) k_[i] = f_;
       double l = 0;
       s = problem_.RunningCost(ti, xi_.data(), ui_.data(), &l,
-                               derivatives ? l_grad_.data() : nullptr);
+                               derivatives ? rec[i].lgrad.data() : nullptr);
       if (s != EvalStatus::kOk) {
         *error = problem_.last_error();
         return s;
       }
       step_cost += b_(i) * l;
       if (!derivatives) continue;
-      // Stage input sensitivities.
-      dti_.setZero();
-      dti_(iS) = tau_a + (j + c_(i)) * dtau;
-      dui_.setZero();
-      dui_.middleCols(nx_, nu_).diagonal().setConstant(1 - theta);
-      dui_.middleCols(nx_ + nu_, nu_).diagonal().setConstant(theta);
-      dxi_ = X_;
+      StageRecord& r = rec[i];
+      r.t = ti;
+      r.theta = theta;
+      r.dt_ds = tau_a + (j + c_(i)) * dtau;
+      r.y = xi_;
+      r.u = ui_;
+      // dy_i/dq = dx_j/dq + h sum_l a_il dk_l/dq + (sum_l a_il k_l) dh/dq,
+      // dh/dq = dtau e_S.
+      double* zy = r.zy.data();
+      std::copy(X, X + nx * nq, zy);
       sum_k_.setZero();
       for (int l = 0; l < i; ++l) {
-        dxi_ += h * a_(i, l) * dk_[l];
+        if (a_(i, l) == 0.0) continue;
+        Axpy(nx * nq, h * a_(i, l), rec[l].dk.data(), zy);
         sum_k_ += a_(i, l) * k_[l];
       }
-      // Products with .noalias(): without it Eigen evaluates each into a
-      // heap temporary.
-      dxi_.noalias() += sum_k_ * dh_;
-      // rhs = J_x dx_i + J_u du_i + J_t dt_i (without the implicit k_i term).
-      rhs_.noalias() = jac_.leftCols(nx_) * dxi_;
-      rhs_.noalias() += jac_.middleCols(nx_, nu_) * dui_;
-      rhs_.noalias() += jac_.col(nx_ + nu_) * dti_;
+      for (int p = 0; p < nx; ++p) zy[p * nq + iS] += dtau * sum_k_(p);
+      // dk_i/dq = J_y dy_i/dq + J_u du_i/dq + J_t dt_i/dq (without the
+      // implicit k_i term).
+      const double* J = r.jac.data();
+      double* dk = r.dk.data();
+      for (int p = 0; p < nx; ++p) ChainToQ(J + p * nz, r, dk + p * nq);
       if (implicit_) {
+        // (I - h a J_y) dk = rhs + a J_y k_i dh, then dy += h a dk + a k_i dh.
         const double a = a_(i, i);
-        newton_rhs_.noalias() = jac_.leftCols(nx_) * k_[i];
-        newton_rhs_ *= a;
-        rhs_.noalias() += newton_rhs_ * dh_;
-        newton_m_ = -h * a * jac_.leftCols(nx_);
+        const auto jy = r.jac.leftCols(nx);
+        rhs_ = r.dk;
+        newton_rhs_.noalias() = jy * k_[i];
+        rhs_.col(iS) += a * dtau * newton_rhs_;
+        newton_m_ = -h * a * jy;
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
-        dk_[i] = lu_.solve(rhs_);
-        dxi_ += h * a * dk_[i];
-        newton_rhs_ = a * k_[i];
-        dxi_.noalias() += newton_rhs_ * dh_;
-      } else {
-        dk_[i] = rhs_;
+        dk_solved_ = lu_.solve(rhs_);
+        r.dk = dk_solved_;
+        Axpy(nx * nq, h * a, dk, zy);
+        for (int p = 0; p < nx; ++p) zy[p * nq + iS] += a * dtau * k_[i](p);
       }
-      // d(h b_i L_i)/dq.
-      Eigen::Map<const Eigen::RowVectorXd> gl(l_grad_.data(), nz_);
-      dl_.noalias() = gl.head(nx_) * dxi_;
-      dl_.noalias() += gl.segment(nx_, nu_) * dui_;
-      dl_ += gl(nx_ + nu_) * dti_;
-      out->dcost += h * b_(i) * dl_ + b_(i) * l * dh_;
-      if (record) {
-        StageRecord& r = records_[static_cast<size_t>(j) * stages_ + i];
-        r.t = ti;
-        r.y = xi_;
-        r.u = ui_;
-        r.lgrad = l_grad_;
-        r.jac = jac_;
-        r.z.topRows(nx_) = dxi_;
-        r.z.middleRows(nx_, nu_) = dui_;
-        r.z.row(nx_ + nu_) = dti_;
-        r.dk = dk_[i];
-        r.dl = dl_;
-      }
+      // d(h b_i L_i)/dq = h b_i dL_i/dq + b_i L_i dh/dq.
+      double* dl = r.dl.data();
+      ChainToQ(r.lgrad.data(), r, dl);
+      Axpy(nq, h * b_(i), dl, dcost);
+      dcost[iS] += b_(i) * l * dtau;
     }
     out->cost += h * step_cost;
     // x_{j+1} = x_j + h sum b_i k_i.
@@ -262,8 +251,10 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
     for (int i = 0; i < stages_; ++i) sum_k_ += b_(i) * k_[i];
     x_ += h * sum_k_;
     if (derivatives) {
-      for (int i = 0; i < stages_; ++i) X_ += h * b_(i) * dk_[i];
-      X_.noalias() += sum_k_ * dh_;
+      for (int i = 0; i < stages_; ++i) {
+        Axpy(nx * nq, h * b_(i), rec[i].dk.data(), X);
+      }
+      for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k_(p);
     }
     if (!x_.allFinite()) {
       *error = "the integration diverged (non-finite state) at t = " +
@@ -321,73 +312,122 @@ EvalStatus SegmentIntegrator::Run(double t0, double span, double tau_a,
 //                (the transposed Newton matrix), then kbar_i += h a ybar_i,
 //                xbar_j += ybar_i;
 //   and P_i = PointHessian at (t_i, y_i, u_i) with the final kbar_i, Lbar_i.
-// The forward pass (Run with record) stores Z_i = d(y_i, u_i, t_i)/dq, dk_i
-// and dL_i, the same sensitivities as the Jacobian.
-EvalStatus SegmentIntegrator::Hessian(double t0, double span, double tau_a,
-                                      double tau_b, const double* xa,
-                                      const double* ua, const double* ub,
+// The forward pass (Integrate with derivatives) stores Z_i = d(y_i, u_i,
+// t_i)/dq, dk_i and dL_i, the same sensitivities as the Jacobian, so the
+// Hessian is the reverse sweep alone.
+EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
                                       const double* weight, double cost_weight,
-                                      SegmentOutput* out, Eigen::MatrixXd* hess,
+                                      Eigen::MatrixXd* hess,
                                       std::string* error) {
-  EvalStatus s =
-      Run(t0, span, tau_a, tau_b, xa, ua, ub, true, true, out, error);
-  if (s != EvalStatus::kOk) return s;
   const int M = substeps_;
-  const double dtau = (tau_b - tau_a) / M;
-  const double h = dtau * span;
-  const int iS = nx_ + 2 * nu_;
-  hess->setZero(nq_, nq_);
+  const int nx = nx_, nz = nz_, nq = nq_;
+  const double dtau = forward.dtau;
+  const double h = forward.h;
+  const int iS = nx + 2 * nu_;
+  hrow_.setZero();
   c_row_.setZero();
-  xbar_next_ = Eigen::Map<const Eigen::VectorXd>(weight, nx_);
-  Eigen::Map<const Eigen::MatrixXd> P(point_hess_.data(), nz_, nz_);
+  double* c = c_row_.data();
+  xbar_next_ = Eigen::Map<const Eigen::VectorXd>(weight, nx);
   for (int j = M - 1; j >= 0; --j) {
-    const StageRecord* rec = &records_[static_cast<size_t>(j) * stages_];
+    const StageRecord* rec = &forward.stages[static_cast<size_t>(j) * stages_];
     xbar_ = xbar_next_;
     for (int i = 0; i < stages_; ++i) {
       kbar_[i] = h * b_(i) * xbar_next_;
-      c_row_.noalias() += b_(i) * (xbar_next_.transpose() * rec[i].dk);
-      c_row_ += cost_weight * b_(i) * rec[i].dl;
+      const double* dk = rec[i].dk.data();
+      for (int p = 0; p < nx; ++p) {
+        Axpy(nq, b_(i) * xbar_next_(p), dk + p * nq, c);
+      }
+      Axpy(nq, cost_weight * b_(i), rec[i].dl.data(), c);
     }
     for (int i = stages_ - 1; i >= 0; --i) {
       const StageRecord& r = rec[i];
       const double lbar = cost_weight * h * b_(i);
-      const auto jy = r.jac.leftCols(nx_);
-      adj_rhs_.noalias() = jy.transpose() * kbar_[i];
-      adj_rhs_ += lbar * r.lgrad.head(nx_);
+      const double* J = r.jac.data();
+      // J_y^T kbar_i + Lbar_i grad_y L_i.
+      for (int b = 0; b < nx; ++b) {
+        double sum = lbar * r.lgrad(b);
+        for (int p = 0; p < nx; ++p) sum += J[p * nz + b] * kbar_[i](p);
+        adj_rhs_(b) = sum;
+      }
       if (implicit_) {
         const double a = a_(i, i);
         // Factor M^T itself: Eigen's transposed LU solve permutes in place,
         // which allocates.
-        newton_m_ = -h * a * jy.transpose();
+        newton_m_ = -h * a * r.jac.leftCols(nx).transpose();
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
         stage_bar_ = lu_.solve(adj_rhs_);
         kbar_[i] += h * a * stage_bar_;
-        c_row_.noalias() += a * (stage_bar_.transpose() * r.dk);
+        for (int p = 0; p < nx; ++p) {
+          Axpy(nq, a * stage_bar_(p), r.dk.data() + p * nq, c);
+        }
       } else {
         stage_bar_ = adj_rhs_;
         for (int l = 0; l < i; ++l) {
           if (a_(i, l) == 0.0) continue;
           kbar_[l] += h * a_(i, l) * stage_bar_;
-          c_row_.noalias() += a_(i, l) * (stage_bar_.transpose() * rec[l].dk);
+          for (int p = 0; p < nx; ++p) {
+            Axpy(nq, a_(i, l) * stage_bar_(p), rec[l].dk.data() + p * nq, c);
+          }
         }
       }
       xbar_ += stage_bar_;
-      s = problem_.PointHessian(r.t, r.y.data(), r.u.data(), kbar_[i].data(),
+      EvalStatus s =
+          problem_.PointHessian(r.t, r.y.data(), r.u.data(), kbar_[i].data(),
                                 lbar, nullptr, point_hess_.data());
       if (s != EvalStatus::kOk) {
         *error = problem_.last_error();
         return s;
       }
-      pz_.noalias() = P * r.z;
-      hess->noalias() += r.z.transpose() * pz_;
+      AddStageHessian(r, point_hess_.data(), hrow_.data());
     }
     xbar_next_ = xbar_;
   }
   // dh = dtau e_S: the bilinear terms fill row and column S.
+  hess->resize(nq, nq);
+  *hess = hrow_;
   hess->row(iS) += dtau * c_row_;
   hess->col(iS) += dtau * c_row_.transpose();
   return EvalStatus::kOk;
+}
+
+void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
+                                 double* out) const {
+  const int nx = nx_, nu = nu_, nq = nq_;
+  std::fill(out, out + nq, 0.0);
+  for (int b = 0; b < nx; ++b) {
+    if (g[b] != 0.0) Axpy(nq, g[b], r.zy.data() + b * nq, out);
+  }
+  for (int b = 0; b < nu; ++b) {
+    out[nx + b] += (1 - r.theta) * g[nx + b];
+    out[nx + nu + b] += r.theta * g[nx + b];
+  }
+  out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
+}
+
+void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
+                                        double* hrow) {
+  const int nx = nx_, nu = nu_, nz = nz_, nq = nq_;
+  const int iS = nx + 2 * nu;
+  const double* zy = r.zy.data();
+  // W = P Z (nz x nq, row-major). P is symmetric, so its row a is
+  // p[a nz ...] (column-major storage read by rows).
+  double* W = pz_.data();
+  for (int a = 0; a < nz; ++a) ChainToQ(p + a * nz, r, W + a * nq);
+  // H += Z^T W, row by row of H: row a of Z^T W is sum_b Z(b, a) W(b, :).
+  for (int b = 0; b < nx; ++b) {
+    const double* zb = zy + b * nq;
+    const double* wb = W + b * nq;
+    for (int a = 0; a < nq; ++a) {
+      if (zb[a] != 0.0) Axpy(nq, zb[a], wb, hrow + a * nq);
+    }
+  }
+  for (int b = 0; b < nu; ++b) {
+    const double* wb = W + (nx + b) * nq;
+    Axpy(nq, 1 - r.theta, wb, hrow + (nx + b) * nq);
+    Axpy(nq, r.theta, wb, hrow + (nx + nu + b) * nq);
+  }
+  Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
 }
 
 }  // namespace trajbench::shooting

@@ -50,6 +50,22 @@ inline const std::vector<std::string>& MethodNames() {
 using RowMatrix =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// What the Hessian's reverse sweep needs of one stage of one substep, kept
+// by the forward pass with derivatives: the stage point (t, y, u), f's
+// Jacobian and L's gradient there, and the forward sensitivities of the
+// point and of k = f and L. The point's sensitivities d(y, u, t)/dq are
+// stored as dy/dq only: u = (1 - theta) u_a + theta u_b and
+// t = t_0 + (tau_a + (j + c_i) dtau) S are linear in q, with the constant
+// derivatives theta and dt_ds.
+struct StageRecord {
+  double t = 0.0, theta = 0.0, dt_ds = 0.0;
+  Eigen::VectorXd y, u;   // nx, nu.
+  Eigen::VectorXd lgrad;  // dL/dz, nz = nx + nu + 1.
+  RowMatrix jac;          // df/dz, nx x nz.
+  RowMatrix zy, dk;       // dy/dq and dk/dq, nx x nq.
+  Eigen::RowVectorXd dl;  // dL/dq, nq.
+};
+
 struct SegmentOutput {
   Eigen::VectorXd x;  // x(t_b), nx.
   double cost = 0.0;  // int_{t_a}^{t_b} L dt by the method's quadrature.
@@ -60,6 +76,11 @@ struct SegmentOutput {
   // for the trajectory.
   std::vector<double> times;
   std::vector<Eigen::VectorXd> states;
+  // Of the last integration with derivatives: its step's dtau (h = dtau S)
+  // and every stage of every substep (substep j, stage i at j s + i), for
+  // SegmentIntegrator::Hessian.
+  double dtau = 0.0, h = 0.0;
+  std::vector<StageRecord> stages;
 };
 
 class SegmentIntegrator {
@@ -71,40 +92,34 @@ class SegmentIntegrator {
   // Sizes every field of out for this integrator, so that evaluations do
   // not allocate (called when an NLP is built).
   void Prepare(SegmentOutput* out) const;
-  // Integrates one segment. derivatives: also fill dx and dcost.
+  // Integrates one segment. derivatives: also fill dx and dcost, and keep
+  // the stages for Hessian.
   EvalStatus Integrate(double t0, double span, double tau_a, double tau_b,
                        const double* xa, const double* ua, const double* ub,
                        bool derivatives, SegmentOutput* out,
                        std::string* error);
 
-  // Integrates one segment with its first derivatives (into out, as
-  // Integrate) and sets hess (nq x nq, full, symmetric) to the Hessian with
-  // respect to q of  weight^T x(t_b) + cost_weight * cost.  weight: nx
-  // entries. Allocates nothing once hess has been sized nq x nq.
-  EvalStatus Hessian(double t0, double span, double tau_a, double tau_b,
-                     const double* xa, const double* ua, const double* ub,
-                     const double* weight, double cost_weight,
-                     SegmentOutput* out, Eigen::MatrixXd* hess,
+  // Sets hess (nq x nq, full, symmetric) to the Hessian with respect to q
+  // of  weight^T x(t_b) + cost_weight * cost  at the point of `forward`,
+  // which must hold an Integrate with derivatives (by this integrator).
+  // weight: nx entries. Only the reverse sweep runs: an NLP whose Hessian
+  // is asked at the point of its last Jacobian (as Ipopt does) integrates
+  // once. Allocates nothing once hess has been sized nq x nq.
+  EvalStatus Hessian(const SegmentOutput& forward, const double* weight,
+                     double cost_weight, Eigen::MatrixXd* hess,
                      std::string* error);
 
  private:
-  // What the reverse sweep of Hessian needs of one stage of one substep:
-  // its point (t, y, u), f's Jacobian and L's gradient there, the forward
-  // sensitivities of the point, Z = d(y, u, t)/dq, of k = f and of L.
-  struct StageRecord {
-    double t = 0.0;
-    Eigen::VectorXd y, u, lgrad;
-    RowMatrix jac;
-    Eigen::MatrixXd z, dk;
-    Eigen::RowVectorXd dl;
-  };
-
-  EvalStatus Run(double t0, double span, double tau_a, double tau_b,
-                 const double* xa, const double* ua, const double* ub,
-                 bool derivatives, bool record, SegmentOutput* out,
-                 std::string* error);
   EvalStatus F(double t, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
-               bool jac, std::string* error);
+               double* jac, std::string* error);
+  // out (nq) = g^T d(y, u, t)/dq for a row g (nz) over the stage point of
+  // r: dy/dq is a matrix, du/dq = [0, (1 - theta) I, theta I, 0] and
+  // dt/dq = dt_ds e_S^T.
+  void ChainToQ(const double* g, const StageRecord& r, double* out) const;
+  // H += Z^T P Z for the stage r, Z = d(y, u, t)/dq, P its point Hessian
+  // (nz x nz), H row-major: the u and t rows of Z are a scaled identity
+  // and one entry, so only dy/dq enters as a matrix product.
+  void AddStageHessian(const StageRecord& r, const double* p, double* hrow);
 
   const Problem& problem_;
   int nx_, nu_, nz_, nq_, substeps_, stages_;
@@ -114,20 +129,18 @@ class SegmentIntegrator {
   Eigen::MatrixXd a_;
   Eigen::VectorXd b_, c_;
   // Workspace.
-  Eigen::VectorXd f_, fjac_flat_, l_grad_, x_, xi_, ui_, sum_k_;
+  Eigen::VectorXd f_, x_, xi_, ui_, sum_k_;
   RowMatrix jac_;
   std::vector<Eigen::VectorXd> k_;
-  std::vector<Eigen::MatrixXd> dk_;
-  Eigen::MatrixXd X_, dxi_, dui_, rhs_, newton_m_;
-  Eigen::RowVectorXd dti_, dh_, dl_;
+  RowMatrix X_;
+  Eigen::MatrixXd rhs_, dk_solved_, newton_m_;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
   Eigen::VectorXd newton_step_, newton_rhs_;
-  // Second-order workspace: one record per stage of every substep, the
-  // stage adjoints, and the point Hessian.
-  std::vector<StageRecord> records_;
+  // Second-order workspace: the stage adjoints, the point Hessian, P Z and
+  // the row-major Hessian.
   std::vector<Eigen::VectorXd> kbar_;
   Eigen::VectorXd xbar_, xbar_next_, stage_bar_, adj_rhs_, point_hess_;
-  Eigen::MatrixXd pz_;
+  RowMatrix pz_, hrow_;
   Eigen::RowVectorXd c_row_;
 };
 

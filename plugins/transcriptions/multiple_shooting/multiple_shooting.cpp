@@ -60,7 +60,6 @@ class MultipleShootingNlp final : public TranscribedNlp {
     BuildHessianStructure();
     segments_.resize(N_);
     for (SegmentOutput& seg : segments_) integrator_.Prepare(&seg);
-    integrator_.Prepare(&scratch_);
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
     for (int k = 0; k <= N_; ++k) {
@@ -226,14 +225,15 @@ class MultipleShootingNlp final : public TranscribedNlp {
   EvalStatus EvalHessian(const double* z, double obj_factor,
                          const double* lambda, double* v) noexcept override {
     std::fill(v, v + dims_.nnz_hess, 0.0);
+    // The stages of the last Jacobian, when it was at z (Ipopt's order).
+    EvalStatus s = Simulate(z, true);
+    if (s != EvalStatus::kOk) return s;
     const double span = Span(z);
     const int nq = integrator_.nq();
     for (int k = 0; k < N_; ++k) {
       for (int i = 0; i < nx_; ++i) weight_(i) = -lambda[k * nx_ + i];
-      EvalStatus s = integrator_.Hessian(
-          t0_, span, tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
-          z + (k + 1) * w_ + nx_, weight_.data(), obj_factor, &scratch_, &hseg_,
-          &error_);
+      s = integrator_.Hessian(segments_[k], weight_.data(), obj_factor, &hseg_,
+                              &error_);
       if (s != EvalStatus::kOk) return s;
       // The path constraints at knot k: (x_k, u_k) are q's first w entries,
       // t_k's derivatives go to S with the factor tau_k.
@@ -248,7 +248,7 @@ class MultipleShootingNlp final : public TranscribedNlp {
     }
     // Knot N: (x_N, u_N, t_f), its path constraints and the terminal cost.
     hknot_.setZero();
-    EvalStatus s = AddPathHessian(z, N_, lambda, w_, &hknot_);
+    s = AddPathHessian(z, N_, lambda, w_, &hknot_);
     if (s != EvalStatus::kOk) return s;
     s = problem_.TerminalHessian(t0_ + span, z + N_ * w_, obj_factor,
                                  th_.data());
@@ -398,7 +398,6 @@ class MultipleShootingNlp final : public TranscribedNlp {
   std::vector<SegmentOutput> segments_;
   // Hessian: structure, block positions, workspace.
   std::vector<int> hess_rows_, hess_cols_, seg_pos_, knot_pos_;
-  SegmentOutput scratch_;
   Eigen::MatrixXd hseg_, hknot_;
   Eigen::VectorXd weight_;
   std::vector<double> ph_, th_, zero_mu_;

@@ -106,7 +106,6 @@ class SingleShootingNlp final : public TranscribedNlp {
       knot_row_begin_[k] = std::max(knot_row_begin_[k], knot_row_begin_[k - 1]);
     segments_.resize(N_);
     for (SegmentOutput& seg : segments_) integrator_.Prepare(&seg);
-    integrator_.Prepare(&scratch_);
     sens_.assign(N_ + 1, Eigen::MatrixXd::Zero(nx_, dims_.n));
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
@@ -300,7 +299,9 @@ class SingleShootingNlp final : public TranscribedNlp {
 
   EvalStatus EvalHessian(const double* z, double obj_factor,
                          const double* lambda, double* v) noexcept override {
-    EvalStatus s = Simulate(z, false);
+    // With the stages of every segment (those of the last Jacobian, when it
+    // was at z).
+    EvalStatus s = Simulate(z, true);
     if (s != EvalStatus::kOk) return s;
     const double span = Span(z);
     const int m = 2 * nu_ + 1;
@@ -339,14 +340,12 @@ class SingleShootingNlp final : public TranscribedNlp {
     for (int k = N_ - 1; k >= 0; --k) {
       // G: segment k's Hessian in q_k with the weight xbar_{k+1}, plus knot
       // k's path constraints.
-      s = integrator_.Hessian(t0_, span, tau_[k], tau_[k + 1],
-                              states_[k].data(), z + k * nu_, z + (k + 1) * nu_,
-                              xbar_.data(), obj_factor, &scratch_, &hseg_,
+      s = integrator_.Hessian(segments_[k], xbar_.data(), obj_factor, &hseg_,
                               &error_);
       if (s != EvalStatus::kOk) return s;
       s = AddPathHessian(z, k, lambda, nx_ + 2 * nu_, &hseg_);
       if (s != EvalStatus::kOk) return s;
-      const Eigen::MatrixXd& D = scratch_.dx;
+      const Eigen::MatrixXd& D = segments_[k].dx;
       const auto Dx = D.leftCols(nx_);
       const auto E = D.rightCols(m);
       for (int i = 0; i < 2 * nu_; ++i) gcols_[i] = k * nu_ + i;
@@ -381,7 +380,7 @@ class SingleShootingNlp final : public TranscribedNlp {
       an_ += hseg_.topLeftCorner(nx_, nx_);
       a_.swap(an_);
       // xbar_k for the next segment.
-      s = FirstOrderAdjoint(z, k, obj_factor, lambda, &scratch_, &xbar_);
+      s = FirstOrderAdjoint(z, k, obj_factor, lambda, &segments_[k], &xbar_);
       if (s != EvalStatus::kOk) return s;
     }
     int e = 0;
@@ -538,7 +537,6 @@ class SingleShootingNlp final : public TranscribedNlp {
   std::vector<Eigen::MatrixXd> sens_;
   // Hessian workspace: the dense Hessian, the tail's A and B, G.
   std::vector<int> knot_row_begin_, gcols_;
-  SegmentOutput scratch_;
   Eigen::MatrixXd hdense_, hseg_, hknot_, a_, an_, adx_, b_, bn_, eb_, ae_;
   Eigen::VectorXd xbar_, xbar_prev_;
   std::vector<double> ph_, th_, zero_mu_;
