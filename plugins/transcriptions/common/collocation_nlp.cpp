@@ -144,6 +144,21 @@ CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
     }
   }
 
+  // The Jacobian offsets of every state term and of both points of every
+  // rate term, looked up once (not per evaluation).
+  state_term_offset_.clear();
+  for (const StateTerm& t : layout_.state_terms) {
+    state_term_offset_.push_back(JacOffset(t.block, t.point));
+  }
+  rate_term_offset_.assign(2 * layout_.rate_terms.size(), -1);
+  for (size_t k = 0; k < layout_.rate_terms.size(); ++k) {
+    const RateTerm& t = layout_.rate_terms[k];
+    const Site& site = layout_.sites[t.site];
+    rate_term_offset_[2 * k] = JacOffset(t.block, site.p0);
+    if (site.p1 >= 0)
+      rate_term_offset_[2 * k + 1] = JacOffset(t.block, site.p1);
+  }
+
   // Workspace.
   y_.resize(S * w_);
   ts_.resize(S);
@@ -386,18 +401,19 @@ EvalStatus CollocationNlp::EvalJacobian(const double* z, double* v) noexcept {
   if (st != EvalStatus::kOk) return st;
   const double span = Span(z);
   std::fill(v, v + dims_.nnz_jac, 0.0);
-  for (const StateTerm& t : layout_.state_terms) {
-    const int off = JacOffset(t.block, t.point);
-    for (int i = 0; i < nx_; ++i) v[off + i * w_ + i] += t.coef;
+  for (size_t k = 0; k < layout_.state_terms.size(); ++k) {
+    const int off = state_term_offset_[k];
+    const double coef = layout_.state_terms[k].coef;
+    for (int i = 0; i < nx_; ++i) v[off + i * w_ + i] += coef;
   }
-  for (const RateTerm& t : layout_.rate_terms) {
+  for (size_t k = 0; k < layout_.rate_terms.size(); ++k) {
+    const RateTerm& t = layout_.rate_terms[k];
     const Site& site = layout_.sites[t.site];
     const double* J = &fjac_[t.site * nx_ * nz_];
     for (int which = 0; which < 2; ++which) {
-      const int p = which == 0 ? site.p0 : site.p1;
-      if (p < 0) continue;
+      const int off = rate_term_offset_[2 * k + which];
+      if (off < 0) continue;
       const double a = (which == 0 ? site.a0 : site.a1) * span * t.coef;
-      const int off = JacOffset(t.block, p);
       for (int i = 0; i < nx_; ++i) {
         for (int j = 0; j < w_; ++j) v[off + i * w_ + j] += a * J[i * nz_ + j];
       }

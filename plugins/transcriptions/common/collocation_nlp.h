@@ -146,6 +146,9 @@ class CollocationNlp final : public TranscribedNlp {
   // evaluation): the diagonal blocks of p0 and p1, the (p_hi, p_lo) block,
   // and the t_f rows of p0 and p1 (-1 where there is none).
   std::vector<int> site_diag_, site_cross_, site_t_;
+  // The Jacobian offsets of the state terms, and of the rate terms' points
+  // (2 per term: p0, p1; -1 where there is none).
+  std::vector<int> state_term_offset_, rate_term_offset_;
   // Workspace, allocated once.
   std::vector<double> y_, ts_, f_, fjac_, l_, lgrad_, c_, cjac_, h_, th_, tg_,
       m_, psi_;

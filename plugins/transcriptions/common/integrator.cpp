@@ -1,5 +1,6 @@
 #include "integrator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -75,6 +76,7 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   adj_rhs_.resize(nx_);
   point_hess_.resize(nz_ * nz_);
   pz_.resize(nz_, nq_);
+  live_.assign(nz_, 0);
   hrow_.resize(nq_, nq_);
   c_row_.resize(nq_);
 }
@@ -411,11 +413,18 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   const int iS = nx + 2 * nu;
   const double* zy = r.zy.data();
   // W = P Z (nz x nq, row-major). P is symmetric, so its row a is
-  // p[a nz ...] (column-major storage read by rows).
+  // p[a nz ...] (column-major storage read by rows). Rows of P that are
+  // zero (inputs that enter the stage linearly: most of them, in
+  // mechanics) are skipped, here and below.
   double* W = pz_.data();
-  for (int a = 0; a < nz; ++a) ChainToQ(p + a * nz, r, W + a * nq);
+  for (int a = 0; a < nz; ++a) {
+    const double* pa = p + a * nz;
+    live_[a] = std::any_of(pa, pa + nz, [](double v) { return v != 0.0; });
+    if (live_[a]) ChainToQ(pa, r, W + a * nq);
+  }
   // H += Z^T W, row by row of H: row a of Z^T W is sum_b Z(b, a) W(b, :).
   for (int b = 0; b < nx; ++b) {
+    if (!live_[b]) continue;
     const double* zb = zy + b * nq;
     const double* wb = W + b * nq;
     for (int a = 0; a < nq; ++a) {
@@ -423,11 +432,12 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
     }
   }
   for (int b = 0; b < nu; ++b) {
+    if (!live_[nx + b]) continue;
     const double* wb = W + (nx + b) * nq;
     Axpy(nq, 1 - r.theta, wb, hrow + (nx + b) * nq);
     Axpy(nq, r.theta, wb, hrow + (nx + nu + b) * nq);
   }
-  Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
+  if (live_[nx + nu]) Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
 }
 
 }  // namespace trajbench::shooting

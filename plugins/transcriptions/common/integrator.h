@@ -141,6 +141,7 @@ class SegmentIntegrator {
   std::vector<Eigen::VectorXd> kbar_;
   Eigen::VectorXd xbar_, xbar_next_, stage_bar_, adj_rhs_, point_hess_;
   RowMatrix pz_, hrow_;
+  std::vector<char> live_;  // Whether row a of the point Hessian is nonzero.
   Eigen::RowVectorXd c_row_;
 };
 
