@@ -21,13 +21,15 @@
 // Second derivatives (Hessian): the Hessian with respect to q of
 // weight^T x(t_b) + cost_weight * cost, by a second-order adjoint
 // (forward-over-reverse, Griewank and Walther, "Evaluating Derivatives",
-// 2nd ed., ch. 5): the forward sensitivities of every stage's point, then
-// one reverse sweep for the stage adjoints, then the sum over the stages of
-// S_s^T H_s S_s (H_s the problem's PointHessian weighted by the stage's
-// adjoint) plus the bilinear terms of h (which depends on S) times the
-// stages. The derivation is in integrator.cpp.
+// 2nd ed., ch. 5): the forward sensitivities of every stage's point (kept
+// by the integration with derivatives, StageRecord), then one reverse sweep
+// for the stage adjoints, then the sum over the stages of S_s^T H_s S_s
+// (H_s the problem's PointHessian weighted by the stage's adjoint) plus the
+// bilinear terms of h (which depends on S) times the stages. The
+// derivation is in integrator.cpp.
 //
-// A workspace object: not thread-safe; allocates only when constructed.
+// A workspace object: not thread-safe; allocates only when constructed or
+// when a SegmentOutput is first sized (Prepare).
 #ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
 #define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_INTEGRATOR_H_
 
