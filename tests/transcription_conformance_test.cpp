@@ -106,14 +106,22 @@ struct Case {
   ProblemCase problem;
 };
 
+// Where a cell's derivatives are compared against central differences
+// (EvaluationFor below): by default on the 6-interval stretched grid of the
+// fixture, at random points about the NLP's initial point.
+struct Evaluation {
+  int intervals = 6;
+  double noise = 0.3;                   // Standard deviation of the points.
+  host::OptionList problem_parameters;  // Over the problem's defaults.
+  bool IsDefault() const {
+    return intervals == 6 && noise == 0.3 && problem_parameters.empty();
+  }
+};
+
 class TranscriptionConformance : public ::testing::TestWithParam<Case> {
  protected:
   void SetUp() override {
     const Case& c = GetParam();
-    transcription_ = host::Registry::Create<Transcription>(
-        BuildRegistry().Require(PluginKind::kTranscription,
-                                c.variant.transcription),
-        c.variant.options);
     const ProblemInfo& info = c.problem.problem->info();
     const auto& rec = BuildRegistry().Require(PluginKind::kTranscription,
                                               c.variant.transcription);
@@ -124,12 +132,24 @@ class TranscriptionConformance : public ::testing::TestWithParam<Case> {
         }
       }
     }
-    grid_ = Stretched(6);
+    Build(c.problem.problem, c.variant.options, 6);
+  }
+
+  // Transcribes `problem` with the variant's transcription and `options` on
+  // the stretched grid of `intervals`, from the problem's default guess.
+  void Build(std::shared_ptr<const Problem> problem,
+             const host::OptionList& options, int intervals) {
+    problem_ = std::move(problem);
+    transcription_ = host::Registry::Create<Transcription>(
+        BuildRegistry().Require(PluginKind::kTranscription,
+                                GetParam().variant.transcription),
+        options);
+    const ProblemInfo& info = problem_->info();
+    grid_ = Stretched(intervals);
     Trajectory guess =
         DefaultGuess(info, grid_.Times(info.initial_time, info.final_time));
     std::string error;
-    nlp_.reset(
-        transcription_->Transcribe(*c.problem.problem, grid_, guess, &error));
+    nlp_.reset(transcription_->Transcribe(*problem_, grid_, guess, &error));
     ASSERT_NE(nlp_, nullptr) << error;
   }
 
@@ -138,7 +158,7 @@ class TranscriptionConformance : public ::testing::TestWithParam<Case> {
     const NlpDims d = nlp_->dims();
     std::vector<double> z(d.n);
     nlp_->InitialPoint(z.data());
-    std::normal_distribution<double> noise(0.0, 0.3);
+    std::normal_distribution<double> noise(0.0, noise_);
     for (double& v : z) v += noise(rng);
     // Inside the variable bounds, where solvers evaluate: a problem need not
     // be finite outside them (the Goddard rocket's drag exp(-500 (h - 1))
@@ -181,8 +201,10 @@ class TranscriptionConformance : public ::testing::TestWithParam<Case> {
     return z;
   }
 
+  std::shared_ptr<const Problem> problem_;
   host::Instance<Transcription> transcription_;
   Grid grid_;
+  double noise_ = 0.3;
   std::unique_ptr<TranscribedNlp> nlp_;
 };
 
@@ -215,85 +237,118 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
   for (int i = 0; i < d.m; ++i) EXPECT_LE(gl[i], gu[i]) << i;
 }
 
-// Cells whose central differences are unusable at random points, found
-// when the problem library grew (branch problems); the transcriptions'
-// owners decide. Cells whose differences were truncation-dominated
-// (multiple shooting with RK4, and compressed Hermite-Simpson, on the
-// Goddard rocket's stiff drag exp(-500 (h - 1)); three substeps on the
-// rocket and the acrobot) pass since the check extrapolates a difference
-// whose truncation error visibly exceeds its rounding
-// (core/src/sdk/derivative_check.cpp). Implicit multiple shooting on the
-// acrobot: at random states the Newton solve of a step fails, or
-// converges elsewhere, at the perturbed points (differences of 1e5..1e6
-// against exact values of order 1); the same for implicit midpoint with
-// three substeps on the rocket.
-// For the implicit acrobot cells, tried (branch shoot): halving the
-// Newton step until ||r||_inf decreases passes these cells, but backward
-// Euler on the Goddard rocket then stalls within newton_max_iterations;
-// Deuflhard's natural monotonicity test keeps the rocket and fails the
-// acrobot again.
-// The marionette (branch mari), whose fastest spring mode has omega_max =
-// 2 sqrt(k / m) = 200 rad/s, on this 6-interval grid of T = 2 s (steps
-// 0.06..0.5 s, h omega_max = 12..100): multiple shooting with RK4 is far
-// outside RK4's stability interval (h omega <= 2.8), each segment
-// amplifies the rounding of its stages by (h omega)^4 / 24 and the
-// differences of O(1e4) entries carry errors of 1e-6..4e-6 relative (the
-// scale-aware measure sees |G_i|, not the rounding amplified inside the
-// segment); with implicit midpoint, Newton's method from the explicit
-// guess k = f(x) (off by a factor h omega) converges to another root at
-// perturbed points (differences of 762 against exact values of 1.7);
-// single shooting with backward Euler fails an evaluation while
-// differencing: the default Newton tolerance 1e-12 (1 + |k|) is below the
-// attainable residual, about cond(I - h J) eps |f| with cond up to h 4k/m
-// = 2e4 here (with newton_tolerance 1e-9 both of its cells pass).
-std::string KnownUnusableDifferences(const Case& c) {
-  // TRAJBENCH_NO_SKIPS=1 runs every cell: to re-measure the causes below.
-  if (std::getenv("TRAJBENCH_NO_SKIPS")) return "";
+std::string OptionOf(const Case& c, const std::string& key) {
+  for (const auto& [k, v] : c.variant.options) {
+    if (k == key) return v;
+  }
+  return "";
+}
+
+// Where the differences of a cell mean something. At the default
+// evaluation (6 stretched intervals: steps of 0.074, 0.185 and 0.241 T,
+// random points of standard deviation 0.3 about the initial point) central
+// differences cannot confirm every cell; these get an evaluation where the
+// integration is well-posed, with the measured cause (re-measure them at
+// the default with TRAJBENCH_DEFAULT_EVALUATION=1). Cells whose
+// differences were truncation-dominated (multiple shooting with RK4, and
+// compressed Hermite-Simpson, on the Goddard rocket's stiff drag
+// exp(-500 (h - 1))) pass at the default since the check extrapolates them
+// (core/src/sdk/derivative_check.cpp).
+Evaluation EvaluationFor(const Case& c) {
+  Evaluation e;
+  if (std::getenv("TRAJBENCH_DEFAULT_EVALUATION")) return e;
   const std::string& t = c.variant.transcription;
   const std::string& p = c.problem.name;
-  std::string integrator;
-  for (const auto& [k, v] : c.variant.options) {
-    if (k == "integrator") integrator = v;
-  }
-  if (p == "marionette") {
-    bool substeps = false;
-    for (const auto& [k, v] : c.variant.options) substeps |= k == "substeps";
-    if (t == "multiple-shooting" && integrator == "rk4") {
-      return "rounding error of RK4 far outside its stability interval";
+  const std::string integrator = OptionOf(c, "integrator");
+  const bool substeps = !OptionOf(c, "substeps").empty();
+  const bool implicit =
+      integrator == "euler-backward" || integrator == "implicit-midpoint";
+  // The marionette's fastest spring mode has omega_max = 2 sqrt(k / m) =
+  // 200 rad/s; over T = 2 s the default grid's steps are 0.15..0.48 s, h
+  // omega_max = 30..96 (10..32 with 3 substeps). Measured there: RK4 in
+  // multiple shooting, and forward Euler with substeps, far outside their
+  // stability intervals (RK4: |h omega| <= 2.83 on the imaginary axis,
+  // 2.78 on the real one; forward Euler amplifies an undamped mode by
+  // sqrt(1 + (h omega)^2) per step) amplify the rounding of their stages
+  // by up to (h omega)^4 / 24 per step: errors of 2.6e-6 (RK4, one step)
+  // and 5.2e-6 on entries of 7e-4 (forward Euler, 3 substeps), and with RK4
+  // and 3 substeps Hessian entries of 1e9..7e12 whose differences have the
+  // other sign (the measure sees |G_i|, not the rounding amplified inside
+  // the segment); single shooting with RK4 and substeps explodes from every
+  // random control (gradients of 1e123, errors 1e-6..4.5e-6 relative); the
+  // implicit steps of single shooting miss their Newton tolerance 1e-12
+  // (1 + |k|) at perturbed points (evaluation errors while differencing)
+  // or carry the stages' Newton residual into the gradient (errors
+  // 1.5e-6..6.7e-5). So these cells run the marionette with duration
+  // T = 0.02 s (the problem's parameter; the same springs, masses and
+  // costs): steps of 0.0015..0.0048 s, h omega_max <= 0.96 (0.32 with 3
+  // substeps), inside RK4's interval and where forward Euler grows by at
+  // most 1.4 per segment, and where the implicit stage equations are
+  // nearly linear, so that Newton converges from k = f(x) in a few steps.
+  if (p == "marionette" &&
+      (t == "single-shooting" || t == "multiple-shooting")) {
+    const bool stiff_explicit =
+        (t == "multiple-shooting" && integrator == "rk4") ||
+        (substeps && integrator == "rk4") ||
+        (t == "multiple-shooting" && substeps && integrator == "euler-forward");
+    if (stiff_explicit || (t == "single-shooting" && implicit)) {
+      e.problem_parameters = {{"duration", "0.02"}};
     }
-    // With 3 substeps (h omega_max = 4..33): single shooting with RK4
-    // explodes from every random control (gradients of 1e132, no moderate
-    // point in 50 draws); multiple shooting amplifies the rounding of
-    // forward Euler (errors 4e-6 on entries of 7e-4) and misses backward
-    // Euler's Newton tolerance as above.
-    if (substeps &&
-        ((t == "single-shooting" && integrator == "rk4") ||
-         (t == "multiple-shooting" &&
-          (integrator == "euler-forward" || integrator == "euler-backward")))) {
-      return "explicit steps beyond their stability limit, or implicit steps "
-             "missing their Newton tolerance, with substeps";
-    }
-    // Single shooting with implicit midpoint (with main's exact shooting
-    // Hessians): the differenced gradients carry the Newton stages'
-    // residual, not rounding alone: at one entry the difference is off by
-    // 1.9e-5 at newton_tolerance 1e-12 and 3.7e-5 at 1e-10, while the exact
-    // value stays at -1.95121657176; 1e-14 is unattainable.
-    if ((t == "multiple-shooting" && integrator == "implicit-midpoint") ||
-        (t == "single-shooting" && integrator == "euler-backward") ||
-        (t == "single-shooting" && integrator == "implicit-midpoint")) {
-      return "Newton solves of implicit steps at h omega_max = 12..100 jump "
-             "to another root or miss their 1e-12 tolerance";
-    }
   }
-  if (t == "multiple-shooting" && p == "acrobot-swingup" &&
-      (integrator == "euler-backward" || integrator == "implicit-midpoint")) {
-    return "Newton solves of implicit steps fail or jump at random states";
+  // Implicit multiple shooting on the acrobot at the default grid (steps up
+  // to 0.48 s; ||df/dx||_2 up to 70 at the random states): Newton's method
+  // from k = f(x) converges at the point but fails or lands on another root
+  // at some of its perturbations (differences of 1e3..1e5 against exact
+  // values of order 1, or an evaluation error while differencing); the
+  // same at 12 and 18 intervals in some trials, never with 3 substeps
+  // (steps up to 0.16 s: those cells pass at the default). On 24 intervals
+  // (steps up to 0.12 s) every trial passes, with and without substeps.
+  if (p == "acrobot-swingup" && t == "multiple-shooting" && implicit &&
+      !substeps) {
+    e.intervals = 24;
   }
-  bool substeps = false;
-  for (const auto& [k, v] : c.variant.options) substeps |= k == "substeps";
-  if (substeps && t == "multiple-shooting" && p == "goddard-rocket" &&
+  // Implicit midpoint with 3 substeps on the Goddard rocket: the drag
+  // D = Dc v^2 exp(-500 (h - 1)) makes the stage equation of v nearly
+  // quadratic in the stage (two roots) and ||df/dx||_2 reach 1.4e5 at the
+  // random states of standard deviation 0.3 (median 4, 90% above 1.5e4:
+  // v up to 1 at h = 1, the lower bound); Newton then lands on another
+  // root at perturbed points (evaluation errors while differencing, errors
+  // of 1.6e-6). Nearer the COPS guess (h = 1, v = tau (1 - tau) <= 0.25),
+  // at standard deviation 0.1 (||df/dx||_2 up to 2.6e4, 90% below 1.3e3),
+  // every trial passes.
+  if (p == "goddard-rocket" && t == "multiple-shooting" && substeps &&
       integrator == "implicit-midpoint") {
-    return "Newton solves of implicit steps fail or jump at random states";
+    e.noise = 0.1;
+  }
+  return e;
+}
+
+// Cells that no evaluation found so far makes usable: implicit multiple
+// shooting on the marionette (implicit midpoint, and both implicit methods
+// with 3 substeps). Measured (TRAJBENCH_DEFAULT_EVALUATION=1 and by hand):
+// at the default evaluation, Newton from the explicit guess k = f(x) (off by
+// a factor h omega) converges to another root at perturbed points
+// (differences of 762 against exact values of 1.7) or misses its 1e-12
+// (1 + |k|) tolerance; at duration 0.02 s, standard deviation 0.01 or both,
+// the tolerance 1e-12 (or 1e-13, 1e-14) is still unattainable at perturbed
+// points (evaluation errors while differencing), and with
+// newton_tolerance = 1e-10 every evaluation converges but the Hessian's
+// differences (of the Jacobian, through the implicit solves with the
+// springs' 1e4 stiffness per mass) are off by 1.1e-6..3e-6 at T = 0.02,
+// 0.2 and 2 s. Whether that is rounding or a Hessian error of these cells
+// is open: the same integrator's Hessian passes in single shooting
+// (implicit methods, with and without substeps) and in multiple shooting
+// with backward Euler and one step.
+std::string KnownUnusableDifferences(const Case& c) {
+  if (std::getenv("TRAJBENCH_NO_SKIPS")) return "";
+  const std::string integrator = OptionOf(c, "integrator");
+  const bool substeps = !OptionOf(c, "substeps").empty();
+  if (c.problem.name == "marionette" &&
+      c.variant.transcription == "multiple-shooting" &&
+      (integrator == "implicit-midpoint" ||
+       (substeps && integrator == "euler-backward"))) {
+    return "Newton solves of implicit steps at h omega_max = 12..100 jump "
+           "to another root or miss their 1e-12 tolerance";
   }
   return "";
 }
@@ -301,6 +356,19 @@ std::string KnownUnusableDifferences(const Case& c) {
 TEST_P(TranscriptionConformance, DerivativesMatchCentralDifferences) {
   const std::string known = KnownUnusableDifferences(GetParam());
   if (!known.empty()) GTEST_SKIP() << known;
+  const Case& c = GetParam();
+  const Evaluation e = EvaluationFor(c);
+  if (!e.IsDefault()) {
+    std::shared_ptr<const Problem> problem = c.problem.problem;
+    if (!e.problem_parameters.empty()) {
+      problem = host::Registry::Create<Problem>(
+          BuildRegistry().Require(PluginKind::kProblem, c.problem.name),
+          e.problem_parameters);
+    }
+    Build(problem, c.variant.options, e.intervals);
+    if (HasFatalFailure()) return;
+    noise_ = e.noise;
+  }
   const NlpDims d = nlp_->dims();
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 1.0);
