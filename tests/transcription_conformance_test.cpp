@@ -249,7 +249,11 @@ std::string OptionOf(const Case& c, const std::string& key) {
 // random points of standard deviation 0.3 about the initial point) central
 // differences cannot confirm every cell; these get an evaluation where the
 // integration is well-posed, with the measured cause (re-measure them at
-// the default with TRAJBENCH_DEFAULT_EVALUATION=1). Cells whose
+// the default with TRAJBENCH_DEFAULT_EVALUATION=1). There the check still
+// fails an error: adding 1e-5 to one entry of every segment's Jacobian
+// (d x(t_b) / d x_a, first row and column) or Hessian (in u_a) in
+// ../plugins/transcriptions/common/integrator.cpp fails every one of these
+// cells (measured when they were chosen). Cells whose
 // differences were truncation-dominated (multiple shooting with RK4, and
 // compressed Hermite-Simpson, on the Goddard rocket's stiff drag
 // exp(-500 (h - 1))) pass at the default since the check extrapolates them
@@ -265,34 +269,57 @@ Evaluation EvaluationFor(const Case& c) {
       integrator == "euler-backward" || integrator == "implicit-midpoint";
   // The marionette's fastest spring mode has omega_max = 2 sqrt(k / m) =
   // 200 rad/s; over T = 2 s the default grid's steps are 0.15..0.48 s, h
-  // omega_max = 30..96 (10..32 with 3 substeps). Measured there: RK4 in
-  // multiple shooting, and forward Euler with substeps, far outside their
-  // stability intervals (RK4: |h omega| <= 2.83 on the imaginary axis,
-  // 2.78 on the real one; forward Euler amplifies an undamped mode by
-  // sqrt(1 + (h omega)^2) per step) amplify the rounding of their stages
-  // by up to (h omega)^4 / 24 per step: errors of 2.6e-6 (RK4, one step)
-  // and 5.2e-6 on entries of 7e-4 (forward Euler, 3 substeps), and with RK4
-  // and 3 substeps Hessian entries of 1e9..7e12 whose differences have the
-  // other sign (the measure sees |G_i|, not the rounding amplified inside
-  // the segment); single shooting with RK4 and substeps explodes from every
-  // random control (gradients of 1e123, errors 1e-6..4.5e-6 relative); the
-  // implicit steps of single shooting miss their Newton tolerance 1e-12
-  // (1 + |k|) at perturbed points (evaluation errors while differencing)
-  // or carry the stages' Newton residual into the gradient (errors
-  // 1.5e-6..6.7e-5). So these cells run the marionette with duration
-  // T = 0.02 s (the problem's parameter; the same springs, masses and
-  // costs): steps of 0.0015..0.0048 s, h omega_max <= 0.96 (0.32 with 3
-  // substeps), inside RK4's interval and where forward Euler grows by at
-  // most 1.4 per segment, and where the implicit stage equations are
-  // nearly linear, so that Newton converges from k = f(x) in a few steps.
+  // omega_max = 30..96 (10..32 with 3 substeps). Measured there:
+  // - RK4 in multiple shooting, and forward Euler with substeps, far
+  //   outside their stability intervals (RK4: |h omega| <= 2.83 on the
+  //   imaginary axis, 2.78 on the real one; forward Euler amplifies an
+  //   undamped mode by sqrt(1 + (h omega)^2) per step) amplify the rounding
+  //   of their stages by up to (h omega)^4 / 24 per step: errors of 2.6e-6
+  //   (RK4, one step) and 5.2e-6 on entries of 7e-4 (forward Euler, 3
+  //   substeps), and with RK4 and 3 substeps Hessian entries of 1e9..7e12
+  //   whose differences have the other sign (the measure sees |G_i|, not
+  //   the rounding amplified inside the segment); single shooting with RK4
+  //   and substeps explodes from every random control (gradients of 1e123,
+  //   errors 1e-6..4.5e-6 relative).
+  // - The implicit steps of single shooting miss their Newton tolerance
+  //   1e-12 (1 + |k|) at perturbed points (evaluation errors while
+  //   differencing) or carry the stages' Newton residual into the gradient
+  //   (errors 1.5e-6..6.7e-5). Implicit multiple shooting (implicit
+  //   midpoint; both implicit methods with 3 substeps): Newton from the
+  //   explicit guess k = f(x), off by a factor h omega, lands on another
+  //   root at perturbed points (differences of 762 against exact values of
+  //   1.7) or misses its tolerance.
+  // At T = 0.02 s (h omega_max <= 0.96) all of them pass but implicit
+  // multiple shooting: there the tolerance 1e-12 (and 1e-13, 1e-14) is
+  // still unattainable at some perturbed points, and with
+  // newton_tolerance = 1e-10 every solve converges but the Hessian's
+  // differences are off by 1.2e-6..1.7e-6, and by 1.6e-7..3e-7 at a
+  // difference step of 1e-5 instead of 1e-6 (at T = 2 s: 2.3e-6, 2e-7 and
+  // 2.4e-8 at steps 1e-6, 1e-5 and 1e-4): rounding, amplified by the
+  // implicit solves with I - h a J_x (h a k / m = 24 at T = 0.02 s) beyond
+  // the eps |F| / h that the check's measure allows for, not a Hessian
+  // error (the Jacobians agree to 1e-8).
+  // So these cells run the marionette with duration T = 0.005 s (the
+  // problem's parameter; the same springs, masses and costs): steps of
+  // 0.00037..0.0012 s, h omega_max <= 0.24 (0.08 with 3 substeps), inside
+  // RK4's interval, forward Euler growing by at most 1.01 per segment, the
+  // implicit stage equations nearly linear (Newton converges from k = f(x)
+  // to the default tolerance) and h a k / m <= 6; measured errors 4e-9..6e-8
+  // for the explicit methods and single shooting, 1.1e-7..2e-7 for implicit
+  // multiple shooting.
   if (p == "marionette" &&
       (t == "single-shooting" || t == "multiple-shooting")) {
     const bool stiff_explicit =
         (t == "multiple-shooting" && integrator == "rk4") ||
         (substeps && integrator == "rk4") ||
         (t == "multiple-shooting" && substeps && integrator == "euler-forward");
-    if (stiff_explicit || (t == "single-shooting" && implicit)) {
-      e.problem_parameters = {{"duration", "0.02"}};
+    const bool stiff_implicit =
+        t == "single-shooting"
+            ? implicit
+            : integrator == "implicit-midpoint" ||
+                  (substeps && integrator == "euler-backward");
+    if (stiff_explicit || stiff_implicit) {
+      e.problem_parameters = {{"duration", "0.005"}};
     }
   }
   // Implicit multiple shooting on the acrobot at the default grid (steps up
@@ -310,7 +337,7 @@ Evaluation EvaluationFor(const Case& c) {
   // Implicit midpoint with 3 substeps on the Goddard rocket: the drag
   // D = Dc v^2 exp(-500 (h - 1)) makes the stage equation of v nearly
   // quadratic in the stage (two roots) and ||df/dx||_2 reach 1.4e5 at the
-  // random states of standard deviation 0.3 (median 4, 90% above 1.5e4:
+  // random states of standard deviation 0.3 (median 4, 10% above 1.5e4:
   // v up to 1 at h = 1, the lower bound); Newton then lands on another
   // root at perturbed points (evaluation errors while differencing, errors
   // of 1.6e-6). Nearer the COPS guess (h = 1, v = tau (1 - tau) <= 0.25),
@@ -323,39 +350,7 @@ Evaluation EvaluationFor(const Case& c) {
   return e;
 }
 
-// Cells that no evaluation found so far makes usable: implicit multiple
-// shooting on the marionette (implicit midpoint, and both implicit methods
-// with 3 substeps). Measured (TRAJBENCH_DEFAULT_EVALUATION=1 and by hand):
-// at the default evaluation, Newton from the explicit guess k = f(x) (off by
-// a factor h omega) converges to another root at perturbed points
-// (differences of 762 against exact values of 1.7) or misses its 1e-12
-// (1 + |k|) tolerance; at duration 0.02 s, standard deviation 0.01 or both,
-// the tolerance 1e-12 (or 1e-13, 1e-14) is still unattainable at perturbed
-// points (evaluation errors while differencing), and with
-// newton_tolerance = 1e-10 every evaluation converges but the Hessian's
-// differences (of the Jacobian, through the implicit solves with the
-// springs' 1e4 stiffness per mass) are off by 1.1e-6..3e-6 at T = 0.02,
-// 0.2 and 2 s. Whether that is rounding or a Hessian error of these cells
-// is open: the same integrator's Hessian passes in single shooting
-// (implicit methods, with and without substeps) and in multiple shooting
-// with backward Euler and one step.
-std::string KnownUnusableDifferences(const Case& c) {
-  if (std::getenv("TRAJBENCH_NO_SKIPS")) return "";
-  const std::string integrator = OptionOf(c, "integrator");
-  const bool substeps = !OptionOf(c, "substeps").empty();
-  if (c.problem.name == "marionette" &&
-      c.variant.transcription == "multiple-shooting" &&
-      (integrator == "implicit-midpoint" ||
-       (substeps && integrator == "euler-backward"))) {
-    return "Newton solves of implicit steps at h omega_max = 12..100 jump "
-           "to another root or miss their 1e-12 tolerance";
-  }
-  return "";
-}
-
 TEST_P(TranscriptionConformance, DerivativesMatchCentralDifferences) {
-  const std::string known = KnownUnusableDifferences(GetParam());
-  if (!known.empty()) GTEST_SKIP() << known;
   const Case& c = GetParam();
   const Evaluation e = EvaluationFor(c);
   if (!e.IsDefault()) {
