@@ -289,24 +289,27 @@ Evaluation EvaluationFor(const Case& c) {
   //   explicit guess k = f(x), off by a factor h omega, lands on another
   //   root at perturbed points (differences of 762 against exact values of
   //   1.7) or misses its tolerance.
-  // At T = 0.02 s (h omega_max <= 0.96) all of them pass but implicit
-  // multiple shooting: there the tolerance 1e-12 (and 1e-13, 1e-14) is
-  // still unattainable at some perturbed points, and with
+  // So these cells run the marionette with duration T = 0.02 s (the
+  // problem's parameter; the same springs, masses and costs): steps of
+  // 0.0015..0.0048 s, h omega_max <= 0.96 (0.32 with 3 substeps), inside
+  // RK4's interval, forward Euler growing by at most 1.16 per segment, the
+  // implicit stage equations nearly linear (Newton converges from
+  // k = f(x) to the default tolerance). Measured errors: 1.3e-8..6.3e-8 (the
+  // largest of three trials per cell).
+  // Implicit multiple shooting still fails there: the tolerance 1e-12
+  // (and 1e-13, 1e-14) is unattainable at some perturbed points, and with
   // newton_tolerance = 1e-10 every solve converges but the Hessian's
   // differences are off by 1.2e-6..1.7e-6, and by 1.6e-7..3e-7 at a
   // difference step of 1e-5 instead of 1e-6 (at T = 2 s: 2.3e-6, 2e-7 and
   // 2.4e-8 at steps 1e-6, 1e-5 and 1e-4): rounding, amplified by the
-  // implicit solves with I - h a J_x (h a k / m = 24 at T = 0.02 s) beyond
-  // the eps |F| / h that the check's measure allows for, not a Hessian
-  // error (the Jacobians agree to 1e-8).
-  // So these cells run the marionette with duration T = 0.005 s (the
-  // problem's parameter; the same springs, masses and costs): steps of
-  // 0.00037..0.0012 s, h omega_max <= 0.24 (0.08 with 3 substeps), inside
-  // RK4's interval, forward Euler growing by at most 1.01 per segment, the
-  // implicit stage equations nearly linear (Newton converges from k = f(x)
-  // to the default tolerance) and h a k / m <= 6; measured errors 4e-9..6e-8
-  // for the explicit methods and single shooting, 1.1e-7..2e-7 for implicit
-  // multiple shooting.
+  // implicit solves with I - h a J_x (h a k / m = 24 at T = 0.02 s,
+  // k / m = 1e4) beyond the eps |F| / h that the check's measure allows
+  // for, not a Hessian error (the Jacobians agree to 1e-8). Those cells
+  // run with T = 0.005 s: steps of 0.00037..0.0012 s, h omega_max <= 0.24,
+  // h a k / m <= 6, errors 1.1e-7..2e-7 at the default tolerance. (Not
+  // single shooting and the explicit cells too: there the controls hardly
+  // move the chain within 5 ms, and an error of 1e-5 in d x(t_b) / d x_a
+  // no longer shows in single shooting's derivatives.)
   if (p == "marionette" &&
       (t == "single-shooting" || t == "multiple-shooting")) {
     const bool stiff_explicit =
@@ -318,18 +321,21 @@ Evaluation EvaluationFor(const Case& c) {
             ? implicit
             : integrator == "implicit-midpoint" ||
                   (substeps && integrator == "euler-backward");
-    if (stiff_explicit || stiff_implicit) {
+    if (t == "multiple-shooting" && stiff_implicit) {
       e.problem_parameters = {{"duration", "0.005"}};
+    } else if (stiff_explicit || stiff_implicit) {
+      e.problem_parameters = {{"duration", "0.02"}};
     }
   }
   // Implicit multiple shooting on the acrobot at the default grid (steps up
   // to 0.48 s; ||df/dx||_2 up to 70 at the random states): Newton's method
   // from k = f(x) converges at the point but fails or lands on another root
   // at some of its perturbations (differences of 1e3..1e5 against exact
-  // values of order 1, or an evaluation error while differencing); the
-  // same at 12 and 18 intervals in some trials, never with 3 substeps
-  // (steps up to 0.16 s: those cells pass at the default). On 24 intervals
-  // (steps up to 0.12 s) every trial passes, with and without substeps.
+  // values of order 1, or an evaluation error while differencing); with
+  // backward Euler still in one of three trials at 12 and at 18
+  // intervals, never with 3 substeps (steps up to 0.16 s: those cells pass
+  // at the default). On 24 intervals (steps up to 0.12 s) every trial
+  // passes, with and without substeps (errors below 6e-9).
   if (p == "acrobot-swingup" && t == "multiple-shooting" && implicit &&
       !substeps) {
     e.intervals = 24;
@@ -342,7 +348,7 @@ Evaluation EvaluationFor(const Case& c) {
   // root at perturbed points (evaluation errors while differencing, errors
   // of 1.6e-6). Nearer the COPS guess (h = 1, v = tau (1 - tau) <= 0.25),
   // at standard deviation 0.1 (||df/dx||_2 up to 2.6e4, 90% below 1.3e3),
-  // every trial passes.
+  // every trial passes (errors up to 1.5e-7).
   if (p == "goddard-rocket" && t == "multiple-shooting" && substeps &&
       integrator == "implicit-midpoint") {
     e.noise = 0.1;
