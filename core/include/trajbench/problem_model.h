@@ -3,7 +3,16 @@
 // fixed-size: first derivatives with Eigen's AutoDiffScalar, Hessians with
 // SecondOrder<nz> (second_order.h: value, gradient and packed Hessian
 // propagated together; it replaced nested AutoDiffScalar, forward over
-// forward, which cost about 19 Jacobians per point Hessian).
+// forward, which cost about 19 Jacobians per point Hessian). Point Hessians
+// run over the entries of z that enter the model nonlinearly only
+// (hessian_inputs(), found at construction by evaluating the model on
+// HessianPattern, hessian_pattern.h, at three points of its box), with
+// SecondOrder<K> for K the next of 1, 2, 3, 4, 6, 8, 12, ... (cart-pole: 3
+// of 6); the other rows and columns are zero. A model whose branches
+// depend on its arguments must take every branch at one of those points
+// (the midpoint of the state and control bounds, and 1/5 and 3/4 of the
+// way; 0, -0.6 and 0.8 where a bound is infinite), or write its Hessian
+// hooks (below).
 //
 // A model is a class with
 //
