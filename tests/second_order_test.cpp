@@ -4,8 +4,8 @@
 // the value, the Hessian against differences of the gradient (relative
 // 1e-6, as derivative_check.h measures). Inputs enter through different
 // subsets of the three variables, so the structural masks are exercised
-// too; twice, as SecondOrder<3> (dense outer products) and as three inputs
-// of SecondOrder<9> (outer products over the mask's indices).
+// too; twice, as SecondOrder<3> and as three inputs of SecondOrder<9> (six
+// inputs that nothing depends on).
 //
 // HessianPattern (hessian_pattern.h) on the same expressions: an input is in
 // its nonlinear set exactly when the Hessian's row of that input is nonzero
@@ -32,9 +32,8 @@ struct Layout {
   static constexpr int kN = n;
   static constexpr std::array<int, 3> kIndex = {i0, i1, i2};
 };
-using Dense = Layout<3, 0, 1, 2>;
-using Sparse = Layout<9, 1, 4, 8>;
-static_assert(!Dense::S::kSparseLoops && Sparse::S::kSparseLoops);
+using Dense = Layout<3, 0, 1, 2>;   // Every input a test input.
+using Sparse = Layout<9, 1, 4, 8>;  // Three of nine.
 
 double Error(double exact, double fd) {
   return std::abs(exact - fd) / std::max(1.0, std::abs(fd));

@@ -379,16 +379,15 @@ class OcpProblem final : public Problem {
       }
     }
     using T = SecondOrder<K>;
-    Vec<T, kNz> z;
-    for (int j = 0; j < kNz; ++j) {
-      z(j) = T(j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t));
-    }
-    for (int p = 0; p < count; ++p) {
-      z(active_[p]) = T::Variable(z(active_[p]).v, p);
-    }
-    const Vec<T, kNx> xs = z.template head<kNx>();
-    const Vec<T, kNu> us = z.template segment<kNu>(kNx);
-    const T& ts = z(kNz - 1);
+    // Input j is variable position_[j] of T, or a constant (-1).
+    auto seed = [&](double value, int j) {
+      return position_[j] < 0 ? T(value) : T::Variable(value, position_[j]);
+    };
+    Vec<T, kNx> xs;
+    Vec<T, kNu> us;
+    for (int j = 0; j < kNx; ++j) xs(j) = seed(x[j], j);
+    for (int j = 0; j < kNu; ++j) us(j) = seed(u[j], kNx + j);
+    const T ts = seed(t, kNz - 1);
     T s;
     Vec<T, kNx> f = model_.Dynamics(ts, xs, us);
     for (int r = 0; r < kNx; ++r) {
@@ -457,8 +456,12 @@ class OcpProblem final : public Problem {
         all = true;
       }
     }
+    position_.assign(kNz, -1);
     for (int j = 0; j < kNz; ++j) {
-      if (all || (mask >> j & 1)) active_.push_back(j);
+      if (all || (mask >> j & 1)) {
+        position_[j] = static_cast<int>(active_.size());
+        active_.push_back(j);
+      }
     }
   }
 
@@ -514,7 +517,8 @@ class OcpProblem final : public Problem {
 
   Model model_;
   ProblemInfo info_;
-  std::vector<int> active_;  // See hessian_inputs().
+  std::vector<int> active_;    // See hessian_inputs().
+  std::vector<int> position_;  // Of each input in active_, or -1.
 };
 
 }  // namespace trajbench

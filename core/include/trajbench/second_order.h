@@ -18,9 +18,10 @@
 // bit mask, structural: the union of its operands' sets), and the gradient
 // and Hessian are zero outside it. The outer products g_u g_v^T, the part of
 // a product or a function that does not vectorize, run over that set only:
-// model expressions mostly depend on few of the n inputs (a marionette
-// spring on 4 of its 44). Below 8 inputs (the dense loops unroll and are
-// cheaper than the set's indices) and above 64 every input counts.
+// model expressions mostly depend on few of the n inputs (cart-pole's
+// accelerations on q, q' and u of the 6; the loops over the set's indices
+// measured faster than dense unrolled ones even for n = 3). With n > 64
+// every input counts.
 #ifndef TRAJBENCH_SECOND_ORDER_H_
 #define TRAJBENCH_SECOND_ORDER_H_
 
@@ -36,9 +37,6 @@ struct SecondOrder {
   static constexpr int kTri = n * (n + 1) / 2;
   using Mask = std::uint64_t;
   static constexpr bool kMasked = n <= 64;  // m is tracked.
-  // Below 8 inputs the dense outer products (fixed trip counts, unrolled)
-  // are cheaper than extracting the indices of the mask.
-  static constexpr bool kSparseLoops = kMasked && n >= 8;
   double v = 0.0;
   Mask m = 0;  // Inputs this scalar depends on.
   double g[n] = {};
@@ -181,10 +179,10 @@ struct SecondOrder {
   }
 
   // Calls f(i, j, &h_ij) for every pair j <= i of the inputs in `mask`
-  // (every input without kSparseLoops), of this scalar's packed triangle h.
+  // (every input without kMasked), of this scalar's packed triangle h.
   template <class F>
   void ForPairs(Mask mask, F&& f) {
-    if constexpr (!kSparseLoops) {
+    if constexpr (!kMasked) {
       (void)mask;
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j <= i; ++j) f(i, j, &h[i * (i + 1) / 2 + j]);
