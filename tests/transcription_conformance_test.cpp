@@ -214,9 +214,21 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
   std::vector<int> r1(d.nnz_jac), c1(d.nnz_jac), r2(d.nnz_jac), c2(d.nnz_jac);
   nlp_->JacobianStructure(r1.data(), c1.data());
   std::mt19937 rng(3);
-  std::vector<double> z = EvaluablePoint(rng), v(d.nnz_jac), g(d.m);
+  // NaN in the output buffers: an evaluation must write every entry (a
+  // solver passes its own, not zeroed, arrays).
+  std::vector<double> z = EvaluablePoint(rng), v(d.nnz_jac, NAN), g(d.m);
   ASSERT_EQ(nlp_->EvalJacobian(z.data(), v.data()), EvalStatus::kOk)
       << nlp_->last_error();
+  for (int k = 0; k < d.nnz_jac; ++k) ASSERT_TRUE(std::isfinite(v[k])) << k;
+  if (nlp_->has_hessian()) {
+    std::vector<double> lambda(d.m, 0.5), hv(d.nnz_hess, NAN);
+    ASSERT_EQ(nlp_->EvalHessian(z.data(), 1.0, lambda.data(), hv.data()),
+              EvalStatus::kOk)
+        << nlp_->last_error();
+    for (int k = 0; k < d.nnz_hess; ++k) {
+      ASSERT_TRUE(std::isfinite(hv[k])) << k;
+    }
+  }
   ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
   nlp_->JacobianStructure(r2.data(), c2.data());
   EXPECT_EQ(r1, r2);
