@@ -1,7 +1,8 @@
 // OcpProblem's point Hessians over the inputs that enter nonlinearly
 // (problem_model.h, hessian_pattern.h): which inputs those are, and that
 // the compressed evaluation equals the dense SecondOrder<nz> one entry for
-// entry, for the cart-pole and for a model whose dynamics branch on a state.
+// entry, for the cart-pole and for models whose dynamics branch on a state,
+// including at points whose branch construction did not see.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -13,8 +14,9 @@
 namespace trajbench {
 namespace {
 
-// x0' = x1^2 where x0 > 0.5, else x2^2; x1' = u, x2' = t x0 (bilinear).
-// Both branches are inside the state box [0, 1] of x0.
+// x0' = x1^2 where x0 > threshold / 100, else x2^2; x1' = u, x2' = t x0
+// (bilinear). Both branches are inside the state box [0, 1] of x0.
+template <int threshold>
 struct BranchModel {
   static constexpr int kStates = 3;
   static constexpr int kControls = 1;
@@ -38,7 +40,7 @@ struct BranchModel {
   }
   template <class S>
   Vec<S, 3> Dynamics(const S& t, const Vec<S, 3>& x, const Vec<S, 1>& u) const {
-    const S a = x(0) > 0.5 ? x(1) * x(1) : x(2) * x(2);
+    const S a = x(0) > threshold / 100.0 ? x(1) * x(1) : x(2) * x(2);
     return Vec<S, 3>(a, u(0), t * x(0));
   }
   template <class S>
@@ -105,10 +107,19 @@ TEST(PointHessian, CartPoleEntersThroughThetaItsRateAndTheForce) {
 }
 
 TEST(PointHessian, BothBranchesOfAModelAreSeen) {
-  OcpProblem<BranchModel> p(Options{});
-  // x1 and x2 from the two branches, x0 and t from the bilinear t x0.
+  OcpProblem<BranchModel<50>> p(Options{});
+  // x1 and x2 from the two branches (x0 = 0.75 and 0.5, 0.2 at
+  // construction), x0 and t from the bilinear t x0.
   EXPECT_EQ(p.hessian_inputs(), (std::vector<int>{0, 1, 2, 4}));
   ExpectCompressedEqualsDense(p, 0.0, 1.0);
+}
+
+TEST(PointHessian, ABranchUnseenAtConstructionIsStillExact) {
+  OcpProblem<BranchModel<90>> p(Options{});
+  // x0 > 0.9 at none of the points of construction: x1 is not among the
+  // inputs, and the points beyond 0.9 are evaluated over every input.
+  EXPECT_EQ(p.hessian_inputs(), (std::vector<int>{0, 2, 4}));
+  ExpectCompressedEqualsDense(p, 0.85, 1.0);
 }
 
 }  // namespace

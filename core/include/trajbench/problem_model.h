@@ -8,11 +8,10 @@
 // (hessian_inputs(), found at construction by evaluating the model on
 // HessianPattern, hessian_pattern.h, at three points of its box), with
 // SecondOrder<K> for K the next of 1, 2, 3, 4, 6, 8, 12, ... (cart-pole: 3
-// of 6); the other rows and columns are zero. A model whose branches
-// depend on its arguments must take every branch at one of those points
-// (the midpoint of the state and control bounds, and 1/5 and 3/4 of the
-// way; 0, -0.6 and 0.8 where a bound is infinite), or write its Hessian
-// hooks (below).
+// of 6); the other rows and columns are zero. Exact for every model: a
+// point whose branches reach other inputs (the model on HessianPattern at
+// that point, a fraction of the cost of the point Hessian) is evaluated
+// over all of them.
 //
 // A model is a class with
 //
@@ -280,7 +279,16 @@ class OcpProblem final : public Problem {
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
-            CompressedHessian<SmallestSize(1)>(t, x, u, mu, w, nu, hess);
+            // The inputs found at construction, unless this point takes a
+            // branch that reaches others: then every input (exact for any
+            // model; the check costs a fraction of a point Hessian).
+            if (active_.size() == static_cast<size_t>(kNz) ||
+                (NonlinearInputs(t, x, u) & ~active_mask_) == 0) {
+              CompressedHessian<SmallestSize(1)>(active_, position_, t, x, u,
+                                                 mu, w, nu, hess);
+            } else {
+              CompressedHessian<kNz>(every_, every_, t, x, u, mu, w, nu, hess);
+            }
           }
         },
         hess, kNz * kNz, nullptr, 0);
@@ -362,26 +370,28 @@ class OcpProblem final : public Problem {
     return k < kNz ? k : kNz;
   }
 
-  // The Hessian of mu^T f + w L + nu^T c in z over the inputs active_ only
-  // (the other rows and columns are zero, hessian_pattern.h), by
-  // SecondOrder<K> with K the first instantiated size >= their number: the
-  // cost of a SecondOrder operation grows as K^2 (cart-pole's 6 entries of
-  // z enter through 3).
+  // The Hessian of mu^T f + w L + nu^T c in z over the inputs `active`
+  // only (increasing; the other rows and columns are zero,
+  // hessian_pattern.h), by SecondOrder<K> with K the first instantiated
+  // size >= their number: the cost of a SecondOrder operation grows with K
+  // (cart-pole's 6 entries of z enter through 3). position[j]: the place of
+  // input j in active, or -1.
   template <int K>
-  void CompressedHessian(double t, const double* x, const double* u,
-                         const double* mu, double w, const double* nu,
-                         double* hess) const {
-    const int count = static_cast<int>(active_.size());
+  void CompressedHessian(const std::vector<int>& active,
+                         const std::vector<int>& position, double t,
+                         const double* x, const double* u, const double* mu,
+                         double w, const double* nu, double* hess) const {
+    const int count = static_cast<int>(active.size());
     if constexpr (K < kNz) {
       if (count > K) {
-        CompressedHessian<SmallestSize(K + 1)>(t, x, u, mu, w, nu, hess);
+        CompressedHessian<SmallestSize(K + 1)>(active, position, t, x, u, mu, w,
+                                               nu, hess);
         return;
       }
     }
     using T = SecondOrder<K>;
-    // Input j is variable position_[j] of T, or a constant (-1).
     auto seed = [&](double value, int j) {
-      return position_[j] < 0 ? T(value) : T::Variable(value, position_[j]);
+      return position[j] < 0 ? T(value) : T::Variable(value, position[j]);
     };
     Vec<T, kNx> xs;
     Vec<T, kNu> us;
@@ -405,7 +415,7 @@ class OcpProblem final : public Problem {
     std::fill(hess, hess + kNz * kNz, 0.0);
     for (int q = 0; q < count; ++q) {
       for (int p = 0; p < count; ++p) {
-        hess[active_[q] * kNz + active_[p]] = s.Hessian(p, q);
+        hess[active[q] * kNz + active[p]] = s.Hessian(p, q);
       }
     }
   }
@@ -433,36 +443,51 @@ class OcpProblem final : public Problem {
           return lo + frac * (hi - lo);
         return frac == 0.5 ? 0.0 : (frac < 0.5 ? -0.6 : 0.8);
       };
-      using P = HessianPattern;
-      Vec<P, kNx> xs;
-      Vec<P, kNu> us;
+      double x[kNx], u[kNu > 0 ? kNu : 1];
       for (int j = 0; j < kNx; ++j) {
-        xs(j) = P::Variable(pick(info_.x_lower[j], info_.x_upper[j]), j);
+        x[j] = pick(info_.x_lower[j], info_.x_upper[j]);
       }
       for (int j = 0; j < kNu; ++j) {
-        us(j) = P::Variable(pick(info_.u_lower[j], info_.u_upper[j]), kNx + j);
+        u[j] = pick(info_.u_lower[j], info_.u_upper[j]);
       }
-      const P ts = P::Variable(
-          info_.initial_time + frac * (tf - info_.initial_time), kNz - 1);
       try {
-        const Vec<P, kNx> f = model_.Dynamics(ts, xs, us);
-        for (int r = 0; r < kNx; ++r) mask |= f(r).nl;
-        mask |= model_.RunningCost(ts, xs, us).nl;
-        if constexpr (kNc > 0) {
-          const Vec<P, kNc> c = model_.PathConstraints(ts, xs, us);
-          for (int r = 0; r < kNc; ++r) mask |= c(r).nl;
-        }
+        mask |= NonlinearInputs(
+            info_.initial_time + frac * (tf - info_.initial_time), x, u);
       } catch (...) {
         all = true;
       }
     }
     position_.assign(kNz, -1);
     for (int j = 0; j < kNz; ++j) {
+      every_.push_back(j);
       if (all || (mask >> j & 1)) {
         position_[j] = static_cast<int>(active_.size());
         active_.push_back(j);
+        active_mask_ |= std::uint64_t{1} << (j < 64 ? j : 0);
       }
     }
+  }
+
+  // The inputs (bit j: z_j) that enter f, L or c nonlinearly at (t, x, u),
+  // with the branches the model takes there (hessian_pattern.h). May throw
+  // what the model throws.
+  std::uint64_t NonlinearInputs(double t, const double* x,
+                                const double* u) const {
+    using P = HessianPattern;
+    Vec<P, kNx> xs;
+    Vec<P, kNu> us;
+    for (int j = 0; j < kNx; ++j) xs(j) = P::Variable(x[j], j);
+    for (int j = 0; j < kNu; ++j) us(j) = P::Variable(u[j], kNx + j);
+    const P ts = P::Variable(t, kNz - 1);
+    std::uint64_t mask = 0;
+    const Vec<P, kNx> f = model_.Dynamics(ts, xs, us);
+    for (int r = 0; r < kNx; ++r) mask |= f(r).nl;
+    mask |= model_.RunningCost(ts, xs, us).nl;
+    if constexpr (kNc > 0) {
+      const Vec<P, kNc> c = model_.PathConstraints(ts, xs, us);
+      for (int r = 0; r < kNc; ++r) mask |= c(r).nl;
+    }
+    return mask;
   }
 
   // The full column-major Hessian from the packed lower triangle.
@@ -517,8 +542,10 @@ class OcpProblem final : public Problem {
 
   Model model_;
   ProblemInfo info_;
-  std::vector<int> active_;    // See hessian_inputs().
-  std::vector<int> position_;  // Of each input in active_, or -1.
+  std::vector<int> active_;        // See hessian_inputs().
+  std::vector<int> position_;      // Of each input in active_, or -1.
+  std::uint64_t active_mask_ = 0;  // Bit j: input j is in active_.
+  std::vector<int> every_;         // 0, 1, ..., kNz - 1.
 };
 
 }  // namespace trajbench
