@@ -428,6 +428,7 @@ class OcpProblem final : public Problem {
   // fractions of the horizon. A model that throws there keeps every input.
   void FindHessianInputs() {
     active_.clear();
+    every_.clear();
     std::uint64_t mask = 0;
     bool all = kNz > 64;
     if constexpr (requires(const Model& m, HessianTerms<kNz>& h,

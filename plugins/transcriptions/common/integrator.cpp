@@ -129,6 +129,7 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
   out->cost = 0;
   out->dtau = dtau;
   out->h = h;
+  out->has_stages = false;  // Until this integration succeeds.
   // Sized on the first call, then only overwritten: no allocation per
   // evaluation (an Eigen vector copied into a vector would allocate).
   if (out->times.size() != static_cast<size_t>(M) + 1 ||
@@ -268,6 +269,7 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
   out->states[M] = x_;
   out->x = x_;
   if (derivatives) out->dx = X_;
+  out->has_stages = derivatives;
   return EvalStatus::kOk;
 }
 
@@ -323,6 +325,12 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
                                       std::string* error) {
   const int M = substeps_;
   const int nx = nx_, nz = nz_, nq = nq_;
+  if (!forward.has_stages) {
+    *error =
+        "SegmentIntegrator::Hessian needs the stages of an integration "
+        "with derivatives";
+    return EvalStatus::kFatal;
+  }
   const double dtau = forward.dtau;
   const double h = forward.h;
   const int iS = nx + 2 * nu_;

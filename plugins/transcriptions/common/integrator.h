@@ -83,6 +83,7 @@ struct SegmentOutput {
   // SegmentIntegrator::Hessian.
   double dtau = 0.0, h = 0.0;
   std::vector<StageRecord> stages;
+  bool has_stages = false;  // The last integration kept them (succeeded).
 };
 
 class SegmentIntegrator {
@@ -103,7 +104,8 @@ class SegmentIntegrator {
 
   // Sets hess (nq x nq, full, symmetric) to the Hessian with respect to q
   // of  weight^T x(t_b) + cost_weight * cost  at the point of `forward`,
-  // which must hold an Integrate with derivatives (by this integrator).
+  // which must hold an Integrate with derivatives (by this integrator;
+  // otherwise an error, kFatal).
   // weight: nx entries. Only the reverse sweep runs: an NLP whose Hessian
   // is asked at the point of its last Jacobian (as Ipopt does) integrates
   // once. Allocates nothing once hess has been sized nq x nq.
