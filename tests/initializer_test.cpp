@@ -148,13 +148,15 @@ TEST(OmplControl, GuessIsConsistentWithItsPropagation) {
   }
 }
 
+// The obstacle problems, with the intervals their guesses are made on.
+constexpr std::pair<const char*, int> kObstacleProblems[] = {
+    {"point-mass-forest", 50}, {"car-maze", 80}, {"arm-obstacle", 50}};
+
 // A geometric guess is collision-free on the harness's dense grid (20
 // points per interval), against the true obstacles, for every obstacle
 // problem; it starts and ends at rest where the problem does.
 TEST(OmplGeometric, GuessIsCollisionFreeOnTheDenseGrid) {
-  for (auto [problem, intervals] :
-       {std::pair{"point-mass-forest", 50}, std::pair{"car-maze", 80},
-        std::pair{"arm-obstacle", 50}}) {
+  for (auto [problem, intervals] : kObstacleProblems) {
     SCOPED_TRACE(problem);
     Guess g = MakeGuess(problem, "ompl-geometric", {}, intervals);
     ASSERT_TRUE(g.ok) << g.error;
@@ -169,9 +171,7 @@ TEST(OmplGeometric, GuessIsCollisionFreeOnTheDenseGrid) {
 // The straight line of each obstacle problem is blocked: that is their
 // point.
 TEST(ObstacleProblems, StraightLineCollides) {
-  for (auto [problem, intervals] :
-       {std::pair{"point-mass-forest", 50}, std::pair{"car-maze", 80},
-        std::pair{"arm-obstacle", 50}}) {
+  for (auto [problem, intervals] : kObstacleProblems) {
     SCOPED_TRACE(problem);
     Guess g = MakeGuess(problem, "linear", {}, intervals);
     ASSERT_TRUE(g.ok) << g.error;

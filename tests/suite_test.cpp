@@ -6,6 +6,8 @@
 
 #include <fstream>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "host/report.h"
 #include "test_util.h"
@@ -27,6 +29,26 @@ Suite Load(const std::string& text) {
   Suite s = LoadSuite(path, testing::BuildRegistry(), {});
   unlink(path.c_str());
   return s;
+}
+
+// Loading `text` fails with a SuiteError that names the file, `line` and
+// every one of `fragments`.
+void ExpectSuiteError(const std::string& text, int line,
+                      const std::vector<std::string>& fragments) {
+  std::string path = WriteTemp(text);
+  try {
+    LoadSuite(path, testing::BuildRegistry(), {});
+    ADD_FAILURE() << "no error";
+  } catch (const SuiteError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path + ":" + std::to_string(line) + ":"),
+              std::string::npos)
+        << what;
+    for (const std::string& f : fragments) {
+      EXPECT_NE(what.find(f), std::string::npos) << what;
+    }
+  }
+  unlink(path.c_str());
 }
 
 const char* kSuite = R"(
@@ -125,21 +147,12 @@ TEST(SuiteTest, FiltersMatchGlobsAndRejectUnknownFields) {
 }
 
 TEST(SuiteTest, ErrorsNameFileLineAndKey) {
-  std::string path = WriteTemp(
+  ExpectSuiteError(
       "problems: [double-integrator]\n"
       "transcriptions: [hermite-simpson]\n"
       "solvers: [ipopt]\n"
-      "grids: [10, -1]\n");
-  try {
-    LoadSuite(path, testing::BuildRegistry(), {});
-    FAIL() << "no error";
-  } catch (const SuiteError& e) {
-    EXPECT_NE(std::string(e.what()).find(path + ":4:"), std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("key 'grids'"), std::string::npos)
-        << e.what();
-  }
-  unlink(path.c_str());
+      "grids: [10, -1]\n",
+      4, {"key 'grids'"});
 }
 
 // initializer_fallback reaches every cell and its run spec, and is part of
@@ -160,20 +173,9 @@ TEST(SuiteTest, InitializerFallbackIsACellSettingAndPartOfTheKey) {
   EXPECT_EQ(plain.cells[0].key, off.cells[0].key);
   EXPECT_NE(plain.cells[0].key, on.cells[0].key);
 
-  std::string path = WriteTemp(base + "initializer_fallback: maybe\n");
-  try {
-    LoadSuite(path, testing::BuildRegistry(), {});
-    FAIL() << "no error";
-  } catch (const SuiteError& e) {
-    EXPECT_NE(std::string(e.what()).find(path + ":4:"), std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find(
-                  "key 'initializer_fallback': expected true or false, got "
-                  "'maybe'"),
-              std::string::npos)
-        << e.what();
-  }
-  unlink(path.c_str());
+  ExpectSuiteError(base + "initializer_fallback: maybe\n", 4,
+                   {"key 'initializer_fallback': expected true or false, got "
+                    "'maybe'"});
 }
 
 TEST(SuiteTest, ExplicitKnotGridsAreCellsOfTheirOwn) {
@@ -203,21 +205,12 @@ grids: [3, [0, 0.2, 0.5, 1]]
 }
 
 TEST(SuiteTest, InvalidKnotsNameFileLineAndKey) {
-  std::string path = WriteTemp(
+  ExpectSuiteError(
       "problems: [double-integrator]\n"
       "transcriptions: [hermite-simpson]\n"
       "solvers: [ipopt]\n"
-      "grids: [[0, 0.5, 0.4, 1]]\n");
-  try {
-    LoadSuite(path, testing::BuildRegistry(), {});
-    FAIL() << "no error";
-  } catch (const SuiteError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path + ":4:"), std::string::npos) << what;
-    EXPECT_NE(what.find("key 'grids'"), std::string::npos) << what;
-    EXPECT_NE(what.find("strictly increasing"), std::string::npos) << what;
-  }
-  unlink(path.c_str());
+      "grids: [[0, 0.5, 0.4, 1]]\n",
+      4, {"key 'grids'", "strictly increasing"});
 }
 
 TEST(ProfileTest, RatiosToTheBestMethodPerInstance) {
