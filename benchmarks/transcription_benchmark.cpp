@@ -142,7 +142,66 @@ void Evaluate(benchmark::State& state, const Variant& v, Function fn) {
   state.SetComplexityN(state.range(0));
 }
 
+// One call of a problem's point functions (the elementals every
+// transcription evaluates once per collocation point or integrator stage):
+// f, f with its Jacobian, and the weighted point Hessian of
+// mu^T f + w L, at points spread over the box (from the same guess and
+// noise as the NLP benchmarks).
+enum class Point { kDynamics, kJacobian, kHessian };
+
+void EvaluatePoint(benchmark::State& state, const std::string& problem,
+                   Point which) {
+  const auto& reg = Plugins();
+  host::Instance<Problem> p = host::Registry::Create<Problem>(
+      reg.Require(PluginKind::kProblem, problem), {});
+  const ProblemInfo& info = p->info();
+  const int nx = info.nx(), nu = info.nu(), nz = nx + nu + 1;
+  constexpr int kPoints = 64;
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0, 0.3);
+  std::vector<double> x(kPoints * nx), u(kPoints * nu), mu(nx), out(nz * nz);
+  for (double& v : x) v = noise(rng);
+  for (double& v : u) v = noise(rng);
+  for (double& v : mu) v = noise(rng);
+  const double t = info.initial_time;
+  int k = 0;
+  for (auto _ : state) {
+    const double* xk = x.data() + k * nx;
+    const double* uk = u.data() + k * nu;
+    k = (k + 1) % kPoints;
+    EvalStatus s = EvalStatus::kOk;
+    switch (which) {
+      case Point::kDynamics:
+        s = p->Dynamics(t, xk, uk, out.data(), nullptr);
+        break;
+      case Point::kJacobian:
+        s = p->Dynamics(t, xk, uk, out.data(), out.data() + nx);
+        break;
+      case Point::kHessian:
+        s = p->PointHessian(t, xk, uk, mu.data(), 0.5, nullptr, out.data());
+        break;
+    }
+    if (s != EvalStatus::kOk) {
+      state.SkipWithError(p->last_error());
+      return;
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
 void RegisterAll() {
+  for (const char* problem : {"cartpole", "acrobot-swingup"}) {
+    for (auto [which, name] : {std::pair{Point::kDynamics, "dynamics"},
+                               std::pair{Point::kJacobian, "jacobian"},
+                               std::pair{Point::kHessian, "hessian"}}) {
+      benchmark::RegisterBenchmark(
+          (std::string("point/") + problem + "/" + name).c_str(),
+          [problem, which](benchmark::State& s) {
+            EvaluatePoint(s, problem, which);
+          })
+          ->Unit(benchmark::kNanosecond);
+    }
+  }
   for (const Variant& v : Variants()) {
     for (Function fn : {Function::kF, Function::kGradF, Function::kG,
                         Function::kJacobian, Function::kHessian}) {

@@ -1,5 +1,5 @@
 // OcpProblem's point Hessians over the inputs that enter nonlinearly
-// (problem_model.h, hessian_pattern.h): which inputs those are, and that
+// (problem_model.h, second_order.h): which inputs those are, and that
 // the compressed evaluation equals the dense SecondOrder<nz> one entry for
 // entry, for the cart-pole and for models whose dynamics branch on a state,
 // including at points whose branch construction did not see.

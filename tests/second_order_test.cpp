@@ -7,9 +7,11 @@
 // too; twice, as SecondOrder<3> and as three inputs of SecondOrder<9> (six
 // inputs that nothing depends on).
 //
-// HessianPattern (hessian_pattern.h) on the same expressions: an input is in
-// its nonlinear set exactly when the Hessian's row of that input is nonzero
-// (at a point where no second derivative vanishes by accident).
+// The structural sets on the same expressions: an input is in the
+// nonlinear set exactly when the Hessian's row of that input is nonzero,
+// and in the dependency set exactly when its gradient entry is (at a point
+// where no derivative vanishes by accident), whether the inputs are seeded,
+// passive (not seeded) or some of each.
 #include "trajbench/second_order.h"
 
 #include <gtest/gtest.h>
@@ -19,8 +21,6 @@
 #include <string>
 #include <type_traits>
 #include <vector>
-
-#include "trajbench/hessian_pattern.h"
 
 namespace trajbench {
 namespace {
@@ -78,20 +78,35 @@ void CheckType(const std::string& name, F&& f) {
   }
 }
 
-// The pattern's nonlinear set against the nonzero rows of the Hessian.
+// The structural sets against the nonzero rows of the Hessian, with the
+// three inputs seeded, all passive, and only input `seeded` seeded (in a
+// SecondOrder<1>, as the compressed point Hessians enter the inputs they
+// skip).
 template <class F>
 void CheckPattern(const std::string& name, F&& f) {
   const double z0[3] = {0.31, -0.47, 0.62};
-  using P = HessianPattern;
-  const P pat =
-      f(P::Variable(z0[0], 0), P::Variable(z0[1], 1), P::Variable(z0[2], 2));
   const Dense::S at = Eval<Dense>(f, z0);
-  EXPECT_DOUBLE_EQ(pat.value(), at.value()) << name;
-  for (int i = 0; i < 3; ++i) {
-    bool row = false;
-    for (int j = 0; j < 3; ++j) row |= at.Hessian(i, j) != 0.0;
-    EXPECT_EQ(((pat.nl >> i) & 1) != 0, row) << name << ": input " << i;
-    EXPECT_EQ(((pat.lin >> i) & 1) != 0, at.g[i] != 0.0) << name;
+  using P = SecondOrder<1>;
+  std::vector<P> evaluations = {
+      f(P::Passive(z0[0], 0), P::Passive(z0[1], 1), P::Passive(z0[2], 2))};
+  for (int seeded = 0; seeded < 3; ++seeded) {
+    auto input = [&](int j) {
+      return j == seeded ? P::Variable(z0[j], 0, j) : P::Passive(z0[j], j);
+    };
+    evaluations.push_back(f(input(0), input(1), input(2)));
+  }
+  for (size_t e = 0; e < evaluations.size(); ++e) {
+    const P& pat = evaluations[e];
+    EXPECT_DOUBLE_EQ(pat.value(), at.value()) << name;
+    for (int i = 0; i < 3; ++i) {
+      bool row = false;
+      for (int j = 0; j < 3; ++j) row |= at.Hessian(i, j) != 0.0;
+      EXPECT_EQ(((at.nl >> i) & 1) != 0, row) << name << ": input " << i;
+      EXPECT_EQ(((pat.nl >> i) & 1) != 0, row)
+          << name << ": input " << i << ", evaluation " << e;
+      EXPECT_EQ(((pat.lin >> i) & 1) != 0, at.g[i] != 0.0)
+          << name << ": input " << i << ", evaluation " << e;
+    }
   }
 }
 
@@ -180,6 +195,10 @@ TEST(SecondOrder, FunctionsMatchCentralDifferences) {
   // Piecewise linear of a linear argument: no second derivatives at all.
   Check("abs(a-2b)", [](const auto& a, const auto& b, const auto&) {
     return abs(a - 2.0 * b);
+  });
+  // pow(u, 1) is u.
+  Check("pow(a*b+c,1)", [](const auto& a, const auto& b, const auto& c) {
+    return pow(a * b + c, 1.0);
   });
 }
 

@@ -5,13 +5,14 @@
 // propagated together; it replaced nested AutoDiffScalar, forward over
 // forward, which cost about 19 Jacobians per point Hessian). Point Hessians
 // run over the entries of z that enter the model nonlinearly only
-// (hessian_inputs(), found at construction by evaluating the model on
-// HessianPattern, hessian_pattern.h, at three points of its box), with
-// SecondOrder<K> for K the next of 1, 2, 3, 4, 6, 8, 12, ... (cart-pole: 3
-// of 6); the other rows and columns are zero. Exact for every model: a
-// point whose branches reach other inputs (the model on HessianPattern at
-// that point, a fraction of the cost of the point Hessian) is evaluated
-// over all of them.
+// (hessian_inputs(), found at construction from SecondOrder's structural
+// sets, the model evaluated with every input passive at three points of its
+// box), with SecondOrder<K> for K the next of 1, 2, 3, 4, 6, 8, 12, ...
+// (cart-pole: 3 of 6); the other rows and columns are zero. Exact for every
+// model: the same evaluation yields the inputs that enter nonlinearly at
+// its own point (the structural sets cover the inputs that are not
+// seeded), and a point whose branches reach other inputs is evaluated
+// again over all of them.
 //
 // A model is a class with
 //
@@ -72,7 +73,6 @@
 #include <unsupported/Eigen/AutoDiff>
 #include <vector>
 
-#include "trajbench/hessian_pattern.h"
 #include "trajbench/options.h"
 #include "trajbench/plugin_meta.h"
 #include "trajbench/problem.h"
@@ -281,12 +281,9 @@ class OcpProblem final : public Problem {
           } else {
             // The inputs found at construction, unless this point takes a
             // branch that reaches others: then every input (exact for any
-            // model; the check costs a fraction of a point Hessian).
-            if (active_.size() == static_cast<size_t>(kNz) ||
-                (NonlinearInputs(t, x, u) & ~active_mask_) == 0) {
-              CompressedHessian<SmallestSize(1)>(active_, position_, t, x, u,
-                                                 mu, w, nu, hess);
-            } else {
+            // model).
+            if (!CompressedHessian<SmallestSize(1)>(active_, position_, t, x, u,
+                                                    mu, w, nu, hess)) {
               CompressedHessian<kNz>(every_, every_, t, x, u, mu, w, nu, hess);
             }
           }
@@ -371,58 +368,93 @@ class OcpProblem final : public Problem {
   }
 
   // The Hessian of mu^T f + w L + nu^T c in z over the inputs `active`
-  // only (increasing; the other rows and columns are zero,
-  // hessian_pattern.h), by SecondOrder<K> with K the first instantiated
-  // size >= their number: the cost of a SecondOrder operation grows with K
-  // (cart-pole's 6 entries of z enter through 3). position[j]: the place of
-  // input j in active, or -1.
+  // only (increasing; the other rows and columns are zero), by
+  // SecondOrder<K> with K the first instantiated size >= their number: the
+  // cost of a SecondOrder operation grows with K (cart-pole's 6 entries of
+  // z enter through 3). position[j]: the place of input j in active, or -1
+  // (then entered as passive). Returns whether that was the whole Hessian:
+  // false if, with the branches taken at this point, some input outside
+  // `active` enters a term of nonzero weight nonlinearly (second_order.h's
+  // structural sets); hess is then incomplete.
   template <int K>
-  void CompressedHessian(const std::vector<int>& active,
+  bool CompressedHessian(const std::vector<int>& active,
                          const std::vector<int>& position, double t,
                          const double* x, const double* u, const double* mu,
                          double w, const double* nu, double* hess) const {
     const int count = static_cast<int>(active.size());
     if constexpr (K < kNz) {
       if (count > K) {
-        CompressedHessian<SmallestSize(K + 1)>(active, position, t, x, u, mu, w,
-                                               nu, hess);
-        return;
+        return CompressedHessian<SmallestSize(K + 1)>(active, position, t, x, u,
+                                                      mu, w, nu, hess);
       }
     }
-    using T = SecondOrder<K>;
-    auto seed = [&](double value, int j) {
-      return position[j] < 0 ? T(value) : T::Variable(value, position[j]);
-    };
-    Vec<T, kNx> xs;
-    Vec<T, kNu> us;
-    for (int j = 0; j < kNx; ++j) xs(j) = seed(x[j], j);
-    for (int j = 0; j < kNu; ++j) us(j) = seed(u[j], kNx + j);
-    const T ts = seed(t, kNz - 1);
-    T s;
-    Vec<T, kNx> f = model_.Dynamics(ts, xs, us);
-    for (int r = 0; r < kNx; ++r) {
-      if (mu[r] != 0.0) s.AddScaled(mu[r], f(r));
+    SecondOrder<K> s;
+    if constexpr (K <= 4) {
+      WeightedSumInlined<K>(position, t, x, u, mu, w, nu, &s);
+    } else {
+      WeightedSum<K>(position, t, x, u, mu, w, nu, &s);
     }
-    if (w != 0.0) s.AddScaled(w, model_.RunningCost(ts, xs, us));
-    if constexpr (kNc > 0) {
-      if (nu != nullptr) {
-        Vec<T, kNc> c = model_.PathConstraints(ts, xs, us);
-        for (int r = 0; r < kNc; ++r) {
-          if (nu[r] != 0.0) s.AddScaled(nu[r], c(r));
-        }
-      }
-    }
+    std::uint64_t seeded = 0;
+    for (int j : active) seeded |= std::uint64_t{1} << (j < 64 ? j : 0);
+    if (count < kNz && (s.nl & ~seeded) != 0) return false;
     std::fill(hess, hess + kNz * kNz, 0.0);
     for (int q = 0; q < count; ++q) {
       for (int p = 0; p < count; ++p) {
         hess[active[q] * kNz + active[p]] = s.Hessian(p, q);
       }
     }
+    return true;
+  }
+
+  // *s = mu^T f + w L + nu^T c on SecondOrder<K>, input j seeded in slot
+  // position[j] (passive where -1).
+  template <int K>
+  void WeightedSum(const std::vector<int>& position, double t, const double* x,
+                   const double* u, const double* mu, double w,
+                   const double* nu, SecondOrder<K>* s) const {
+    using T = SecondOrder<K>;
+    auto seed = [&](double value, int j) {
+      return position[j] < 0 ? T::Passive(value, j)
+                             : T::Variable(value, position[j], j);
+    };
+    Vec<T, kNx> xs;
+    Vec<T, kNu> us;
+    for (int j = 0; j < kNx; ++j) xs(j) = seed(x[j], j);
+    for (int j = 0; j < kNu; ++j) us(j) = seed(u[j], kNx + j);
+    const T ts = seed(t, kNz - 1);
+    Vec<T, kNx> f = model_.Dynamics(ts, xs, us);
+    for (int r = 0; r < kNx; ++r) {
+      if (mu[r] != 0.0) s->AddScaled(mu[r], f(r));
+    }
+    if (w != 0.0) s->AddScaled(w, model_.RunningCost(ts, xs, us));
+    if constexpr (kNc > 0) {
+      if (nu != nullptr) {
+        Vec<T, kNc> c = model_.PathConstraints(ts, xs, us);
+        for (int r = 0; r < kNc; ++r) {
+          if (nu[r] != 0.0) s->AddScaled(nu[r], c(r));
+        }
+      }
+    }
+  }
+  // The same, with every call inside inlined (the model's functions and
+  // SecondOrder's operations): GCC otherwise leaves SecondOrder's product
+  // and functions out of line in a translation unit of many models, and
+  // those calls, with their scalars passed through memory, cost a third of
+  // cart-pole's point Hessian (SecondOrder<3>: 448 against 303 ns, with the
+  // structural check). For K <= 4 only: the acrobot's SecondOrder<6>
+  // measured slower flattened (1030 against 760 ns).
+  template <int K>
+  [[gnu::flatten]] void WeightedSumInlined(const std::vector<int>& position,
+                                           double t, const double* x,
+                                           const double* u, const double* mu,
+                                           double w, const double* nu,
+                                           SecondOrder<K>* s) const {
+    WeightedSum<K>(position, t, x, u, mu, w, nu, s);
   }
 
   // active_: the union of the nonlinear inputs of every f_r, L and c_r
-  // (hessian_pattern.h) at a few points, so that a branch on an argument
-  // (the same branch almost everywhere) is seen from both sides: the
+  // (second_order.h's structural sets) at a few points, so that a branch on an
+  // argument (the same branch almost everywhere) is seen from both sides: the
   // midpoint of each finite box [lower, upper] (of x and u; else 0) and two
   // points at 1/5 and 3/4 of it (else -0.6 and 0.8), at the matching
   // fractions of the horizon. A model that throws there keeps every input.
@@ -464,22 +496,21 @@ class OcpProblem final : public Problem {
       if (all || (mask >> j & 1)) {
         position_[j] = static_cast<int>(active_.size());
         active_.push_back(j);
-        active_mask_ |= std::uint64_t{1} << (j < 64 ? j : 0);
       }
     }
   }
 
   // The inputs (bit j: z_j) that enter f, L or c nonlinearly at (t, x, u),
-  // with the branches the model takes there (hessian_pattern.h). May throw
-  // what the model throws.
+  // with the branches the model takes there (SecondOrder's structural sets,
+  // every input passive). May throw what the model throws.
   std::uint64_t NonlinearInputs(double t, const double* x,
                                 const double* u) const {
-    using P = HessianPattern;
+    using P = SecondOrder<1>;
     Vec<P, kNx> xs;
     Vec<P, kNu> us;
-    for (int j = 0; j < kNx; ++j) xs(j) = P::Variable(x[j], j);
-    for (int j = 0; j < kNu; ++j) us(j) = P::Variable(u[j], kNx + j);
-    const P ts = P::Variable(t, kNz - 1);
+    for (int j = 0; j < kNx; ++j) xs(j) = P::Passive(x[j], j);
+    for (int j = 0; j < kNu; ++j) us(j) = P::Passive(u[j], kNx + j);
+    const P ts = P::Passive(t, kNz - 1);
     std::uint64_t mask = 0;
     const Vec<P, kNx> f = model_.Dynamics(ts, xs, us);
     for (int r = 0; r < kNx; ++r) mask |= f(r).nl;
@@ -543,10 +574,9 @@ class OcpProblem final : public Problem {
 
   Model model_;
   ProblemInfo info_;
-  std::vector<int> active_;        // See hessian_inputs().
-  std::vector<int> position_;      // Of each input in active_, or -1.
-  std::uint64_t active_mask_ = 0;  // Bit j: input j is in active_.
-  std::vector<int> every_;         // 0, 1, ..., kNz - 1.
+  std::vector<int> active_;    // See hessian_inputs().
+  std::vector<int> position_;  // Of each input in active_, or -1.
+  std::vector<int> every_;     // 0, 1, ..., kNz - 1.
 };
 
 }  // namespace trajbench

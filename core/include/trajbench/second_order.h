@@ -14,14 +14,37 @@
 // ADL after `using std::sin;`): sin cos tan exp log sqrt tanh sinh cosh atan
 // asin acos atan2 hypot abs fabs pow(u, double).
 //
-// Structure. Each scalar also carries the set of inputs it depends on (a
-// bit mask, structural: the union of its operands' sets), and the gradient
-// and Hessian are zero outside it. The outer products g_u g_v^T, the part of
-// a product or a function that does not vectorize, run over that set only:
-// model expressions mostly depend on few of the n inputs (cart-pole's
-// accelerations on q, q' and u of the 6; the loops over the set's indices
-// measured faster than dense unrolled ones even for n = 3). With n > 64
-// every input counts.
+// Structure. Each scalar also carries the set of seeded inputs it depends
+// on (`m`, a bit mask over the n slots: the union of its operands' sets),
+// and the gradient and Hessian are zero outside it. The outer products
+// g_u g_v^T, the part of a product or a function that does not vectorize,
+// run over that set only: model expressions mostly depend on few of the n
+// inputs (cart-pole's accelerations on q, q' and u of the 6; the loops over
+// the set's indices measured faster than dense ones for n = 6). For n <= 4
+// they run over the whole triangle instead, unrolled: 10 entries at most,
+// where extracting the set's indices cost more than it saved (cart-pole's
+// point Hessian over its 3 inputs, 275 against 315 ns). With n > 64 every
+// input counts.
+//
+// Structural sets over the model's inputs. Independently of the seeding,
+// each scalar carries two sets of the model's inputs z_0 .. z_63 (the
+// point's x, u and t, whether seeded or not; an input is entered with
+// Variable(value, slot, input) or, unseeded, with Passive(value, input)):
+// `lin`, those it depends on, and `nl`, those that enter it nonlinearly
+// (the inputs of some nonzero second derivative, seeded or not). Rules:
+//   u + v, u - v:   lin = lin_u | lin_v,  nl = nl_u | nl_v;
+//   u * v:          nl = nl_u | nl_v | (lin_u | lin_v) when both depend on
+//                   inputs (the cross terms);
+//   c * u, u / c:   as u;
+//   phi(u):         nl = nl_u | lin_u for every nonlinear phi; abs, fabs
+//                   are piecewise linear, and pow(u, 1) is u: nl = nl_u;
+//   phi(u, v):      (atan2, hypot) nl = nl_u | nl_v | lin_u | lin_v.
+// So one evaluation over a few seeded inputs also tells whether the
+// Hessian's rows of the others are zero at this point (with the branches
+// the model took here): OcpProblem's compressed point Hessians check
+// themselves this way, and find their inputs by evaluating the model with
+// every input passive (problem_model.h). Inputs z_j with j >= 64 are not
+// tracked.
 #ifndef TRAJBENCH_SECOND_ORDER_H_
 #define TRAJBENCH_SECOND_ORDER_H_
 
@@ -38,17 +61,31 @@ struct SecondOrder {
   using Mask = std::uint64_t;
   static constexpr bool kMasked = n <= 64;  // m is tracked.
   double v = 0.0;
-  Mask m = 0;  // Inputs this scalar depends on.
+  Mask m = 0;    // Slots (seeded inputs) this scalar depends on.
+  Mask lin = 0;  // Model inputs it depends on (structural sets, above).
+  Mask nl = 0;   // Model inputs that enter it nonlinearly.
   double g[n] = {};
   double h[kTri] = {};  // h[i (i + 1) / 2 + j] = d2/dz_i dz_j, j <= i.
 
   SecondOrder() = default;
   SecondOrder(double value) : v(value) {}  // NOLINT: implicit by design.
-  // The input z_index with value `value`.
-  static SecondOrder Variable(double value, int index) {
-    SecondOrder s(value);
+  // The model input z_input, seeded in slot `index` (0 <= index < n),
+  // with value `value`.
+  static SecondOrder Variable(double value, int index, int input) {
+    SecondOrder s = Passive(value, input);
     s.g[index] = 1.0;
     s.m = Mask{1} << (kMasked ? index : 0);
+    return s;
+  }
+  // The same, for input == index.
+  static SecondOrder Variable(double value, int index) {
+    return Variable(value, index, index);
+  }
+  // The model input z_input, not seeded: no derivatives, but in the
+  // structural sets.
+  static SecondOrder Passive(double value, int input) {
+    SecondOrder s(value);
+    s.lin = input < 64 ? Mask{1} << input : 0;
     return s;
   }
   double value() const { return v; }
@@ -60,6 +97,8 @@ struct SecondOrder {
   SecondOrder& operator+=(const SecondOrder& b) {
     v += b.v;
     m |= b.m;
+    lin |= b.lin;
+    nl |= b.nl;
     for (int i = 0; i < n; ++i) g[i] += b.g[i];
     for (int k = 0; k < kTri; ++k) h[k] += b.h[k];
     return *this;
@@ -67,6 +106,8 @@ struct SecondOrder {
   SecondOrder& operator-=(const SecondOrder& b) {
     v -= b.v;
     m |= b.m;
+    lin |= b.lin;
+    nl |= b.nl;
     for (int i = 0; i < n; ++i) g[i] -= b.g[i];
     for (int k = 0; k < kTri; ++k) h[k] -= b.h[k];
     return *this;
@@ -75,6 +116,8 @@ struct SecondOrder {
   SecondOrder& AddScaled(double c, const SecondOrder& b) {
     v += c * b.v;
     m |= b.m;
+    lin |= b.lin;
+    nl |= b.nl;
     for (int i = 0; i < n; ++i) g[i] += c * b.g[i];
     for (int k = 0; k < kTri; ++k) h[k] += c * b.h[k];
     return *this;
@@ -108,6 +151,8 @@ struct SecondOrder {
     SecondOrder r;
     r.v = -a.v;
     r.m = a.m;
+    r.lin = a.lin;
+    r.nl = a.nl;
     for (int i = 0; i < n; ++i) r.g[i] = -a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = -a.h[k];
     return r;
@@ -138,6 +183,8 @@ struct SecondOrder {
     SecondOrder r;
     r.v = a.v * b.v;
     r.m = a.m | b.m;
+    r.lin = a.lin | b.lin;
+    r.nl = a.nl | b.nl | (a.lin != 0 && b.lin != 0 ? r.lin : 0);
     for (int i = 0; i < n; ++i) r.g[i] = a.v * b.g[i] + b.v * a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = a.v * b.h[k] + b.v * a.h[k];
     if (a.m == 0 || b.m == 0) return r;  // A constant factor.
@@ -156,6 +203,8 @@ struct SecondOrder {
     SecondOrder r;
     r.v = f0;
     r.m = a.m;
+    r.lin = a.lin;
+    r.nl = a.nl | a.lin;
     for (int i = 0; i < n; ++i) r.g[i] = f1 * a.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = f1 * a.h[k];
     r.ForPairs(
@@ -169,6 +218,8 @@ struct SecondOrder {
     SecondOrder r;
     r.v = f0;
     r.m = a.m | b.m;
+    r.lin = a.lin | b.lin;
+    r.nl = a.nl | b.nl | r.lin;
     for (int i = 0; i < n; ++i) r.g[i] = fa * a.g[i] + fb * b.g[i];
     for (int k = 0; k < kTri; ++k) r.h[k] = fa * a.h[k] + fb * b.h[k];
     r.ForPairs(r.m, [&](int i, int j, double* hij) {
@@ -179,10 +230,11 @@ struct SecondOrder {
   }
 
   // Calls f(i, j, &h_ij) for every pair j <= i of the inputs in `mask`
-  // (every input without kMasked), of this scalar's packed triangle h.
+  // (every input without kMasked or for n <= 4), of this scalar's packed
+  // triangle h.
   template <class F>
   void ForPairs(Mask mask, F&& f) {
-    if constexpr (!kMasked) {
+    if constexpr (!kMasked || n <= 4) {
       (void)mask;
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j <= i; ++j) f(i, j, &h[i * (i + 1) / 2 + j]);
@@ -269,6 +321,7 @@ struct SecondOrder {
   friend SecondOrder abs(const SecondOrder& a) { return a.v < 0 ? -a : a; }
   friend SecondOrder fabs(const SecondOrder& a) { return abs(a); }
   friend SecondOrder pow(const SecondOrder& a, double p) {
+    if (p == 1.0) return a;
     const double f = std::pow(a.v, p);
     return Chain(a, f, p * std::pow(a.v, p - 1),
                  p * (p - 1) * std::pow(a.v, p - 2));
