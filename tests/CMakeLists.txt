@@ -68,6 +68,9 @@ add_test(NAME harness_suite_runner
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
 # The runner starts its own workers (up to 2) and measures nothing timed.
 set_tests_properties(harness_suite_runner PROPERTIES PROCESSORS 2)
+add_test(NAME measurement_scripts
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
 add_test(NAME harness_plots
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})

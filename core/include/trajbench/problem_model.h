@@ -440,9 +440,9 @@ class OcpProblem final : public Problem {
   // SecondOrder's operations): GCC otherwise leaves SecondOrder's product
   // and functions out of line in a translation unit of many models, and
   // those calls, with their scalars passed through memory, cost a third of
-  // cart-pole's point Hessian (SecondOrder<3>: 448 against 303 ns, with the
-  // structural check). For K <= 4 only: the acrobot's SecondOrder<6>
-  // measured slower flattened (1030 against 760 ns).
+  // cart-pole's point Hessian (SecondOrder<3>; results/benchmarks.md). For
+  // K <= 4 only: the acrobot's SecondOrder<6> measured slower flattened
+  // (1030 against 760 ns).
   template <int K>
   [[gnu::flatten]] void WeightedSumInlined(const std::vector<int>& position,
                                            double t, const double* x,

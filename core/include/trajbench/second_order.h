@@ -22,9 +22,9 @@
 // inputs (cart-pole's accelerations on q, q' and u of the 6; the loops over
 // the set's indices measured faster than dense ones for n = 6). For n <= 4
 // they run over the whole triangle instead, unrolled: 10 entries at most,
-// where extracting the set's indices cost more than it saved (cart-pole's
-// point Hessian over its 3 inputs, 275 against 315 ns). With n > 64 every
-// input counts.
+// where extracting the set's indices cost more than it saved (a
+// microbenchmark of cart-pole's weighted Hessian over its 3 inputs: 275
+// against 315 ns). With n > 64 every input counts.
 //
 // Structural sets over the model's inputs. Independently of the seeding,
 // each scalar carries two sets of the model's inputs z_0 .. z_63 (the
