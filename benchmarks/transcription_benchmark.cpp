@@ -145,8 +145,8 @@ void Evaluate(benchmark::State& state, const Variant& v, Function fn) {
 // One call of a problem's point functions (the elementals every
 // transcription evaluates once per collocation point or integrator stage):
 // f, f with its Jacobian, and the weighted point Hessian of
-// mu^T f + w L, at points spread over the box (from the same guess and
-// noise as the NLP benchmarks).
+// mu^T f + w L, at 64 points of x and u drawn from N(0, 0.3^2) (t the
+// initial time), in turn.
 enum class Point { kDynamics, kJacobian, kHessian };
 
 void EvaluatePoint(benchmark::State& state, const std::string& problem,

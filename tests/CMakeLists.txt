@@ -71,6 +71,7 @@ set_tests_properties(harness_suite_runner PROPERTIES PROCESSORS 2)
 add_test(NAME measurement_scripts
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(measurement_scripts PROPERTIES TIMEOUT 300)
 add_test(NAME harness_plots
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})

@@ -53,20 +53,58 @@ struct BranchModel {
   }
 };
 
-// The dense Hessian of mu^T f + w L by SecondOrder<nz>, column-major.
+// BranchModel's cost with linear dynamics and two path constraints, one of
+// which branches on x0 (x1^2 where x0 > threshold / 100, else x2^2), the
+// other u^2.
+template <int threshold>
+struct PathBranchModel : BranchModel<threshold> {
+  static constexpr int kPath = 2;
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "path-branch";
+    return m;
+  }
+  explicit PathBranchModel(const Options& o) : BranchModel<threshold>(o) {}
+  ProblemInfo Info() const {
+    ProblemInfo i = BranchModel<threshold>::Info();
+    i.num_path = kPath;  // c <= 0.
+    return i;
+  }
+  template <class S>
+  Vec<S, 3> Dynamics(const S& t, const Vec<S, 3>& x, const Vec<S, 1>& u) const {
+    return Vec<S, 3>(u(0), x(0), t);
+  }
+  template <class S>
+  Vec<S, 2> PathConstraints(const S&, const Vec<S, 3>& x,
+                            const Vec<S, 1>& u) const {
+    const S a = x(0) > threshold / 100.0 ? x(1) * x(1) : x(2) * x(2);
+    return Vec<S, 2>(a, u(0) * u(0));
+  }
+};
+
+// The dense Hessian of mu^T f + w L + nu^T c by SecondOrder<nz>,
+// column-major (nu: null, or one weight per path constraint).
 template <class Model>
 std::vector<double> DenseHessian(const Model& m, double t, const double* x,
-                                 const double* u, const double* mu, double w) {
-  constexpr int nx = Model::kStates, nu = Model::kControls, nz = nx + nu + 1;
+                                 const double* u, const double* mu, double w,
+                                 const double* nu = nullptr) {
+  constexpr int nx = Model::kStates, nu_ = Model::kControls, nz = nx + nu_ + 1;
   using T = SecondOrder<nz>;
   Vec<T, nx> xs;
-  Vec<T, nu> us;
+  Vec<T, nu_> us;
   for (int j = 0; j < nx; ++j) xs(j) = T::Variable(x[j], j);
-  for (int j = 0; j < nu; ++j) us(j) = T::Variable(u[j], nx + j);
+  for (int j = 0; j < nu_; ++j) us(j) = T::Variable(u[j], nx + j);
   const T ts = T::Variable(t, nz - 1);
   const Vec<T, nx> f = m.Dynamics(ts, xs, us);
   T s = w * m.RunningCost(ts, xs, us);
   for (int r = 0; r < nx; ++r) s += mu[r] * f(r);
+  constexpr int kNc = internal::PathCount<Model>();
+  if constexpr (kNc > 0) {
+    if (nu != nullptr) {
+      const Vec<T, kNc> c = m.PathConstraints(ts, xs, us);
+      for (int r = 0; r < kNc; ++r) s += nu[r] * c(r);
+    }
+  }
   std::vector<double> h(nz * nz);
   for (int k = 0; k < nz; ++k) {
     for (int j = 0; j < nz; ++j) h[k * nz + j] = s.Hessian(j, k);
@@ -74,22 +112,37 @@ std::vector<double> DenseHessian(const Model& m, double t, const double* x,
   return h;
 }
 
+// Over 20 random points with x0 in [x0_lo, x0_hi]; every third trial sets
+// some weights to zero (those terms are left out of the evaluation and of
+// its check), and models with path constraints get their weights nu.
 template <class Model>
 void ExpectCompressedEqualsDense(const OcpProblem<Model>& p, double x0_lo,
                                  double x0_hi) {
   constexpr int nx = Model::kStates, nu = Model::kControls, nz = nx + nu + 1;
+  constexpr int nc = internal::PathCount<Model>();
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::uniform_real_distribution<double> first(x0_lo, x0_hi);
   for (int trial = 0; trial < 20; ++trial) {
-    double x[nx], u[nu], mu[nx], hess[nz * nz];
+    double x[nx], u[nu], mu[nx], path[nc > 0 ? nc : 1], hess[nz * nz];
     for (double& v : x) v = noise(rng);
     x[0] = first(rng);
     for (double& v : u) v = noise(rng);
     for (double& v : mu) v = noise(rng);
-    const double t = 0.3 + 0.1 * trial, w = noise(rng);
-    ASSERT_EQ(p.PointHessian(t, x, u, mu, w, nullptr, hess), EvalStatus::kOk);
-    const std::vector<double> dense = DenseHessian(p.model(), t, x, u, mu, w);
+    for (double& v : path) v = noise(rng);
+    double w = noise(rng);
+    if (trial % 3 == 1) {
+      mu[0] = 0.0;
+      path[0] = 0.0;
+    } else if (trial % 3 == 2) {
+      w = 0.0;
+      path[nc > 1 ? 1 : 0] = 0.0;
+    }
+    const double t = 0.3 + 0.1 * trial;
+    const double* nu_ptr = nc > 0 ? path : nullptr;
+    ASSERT_EQ(p.PointHessian(t, x, u, mu, w, nu_ptr, hess), EvalStatus::kOk);
+    const std::vector<double> dense =
+        DenseHessian(p.model(), t, x, u, mu, w, nu_ptr);
     for (int e = 0; e < nz * nz; ++e) {
       EXPECT_NEAR(hess[e], dense[e], 1e-13 * (1 + std::abs(dense[e])))
           << "trial " << trial << ", entry " << e;
@@ -112,6 +165,16 @@ TEST(PointHessian, BothBranchesOfAModelAreSeen) {
   // construction), x0 and t from the bilinear t x0.
   EXPECT_EQ(p.hessian_inputs(), (std::vector<int>{0, 1, 2, 4}));
   ExpectCompressedEqualsDense(p, 0.0, 1.0);
+}
+
+TEST(PointHessian, PathConstraintsAndZeroWeightsAreExact) {
+  // Construction sees only the branch x0 <= 0.9 of c0: x2 and u are the
+  // inputs; points beyond 0.9 with a nonzero weight on c0 reach x1 and
+  // are evaluated over every input, those with nu_0 = 0 need not be.
+  OcpProblem<PathBranchModel<90>> p(Options{});
+  EXPECT_EQ(p.hessian_inputs(), (std::vector<int>{2, 3}));
+  ExpectCompressedEqualsDense(p, 0.0, 1.0);
+  ExpectCompressedEqualsDense(p, 0.92, 1.0);
 }
 
 TEST(PointHessian, ABranchUnseenAtConstructionIsStillExact) {

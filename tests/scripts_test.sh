@@ -1,7 +1,8 @@
 #!/bin/bash
 # The measurement scripts of results/benchmarks.md on small inputs:
 # callback-share on a short solve (its parsing of Ipopt's timing
-# statistics) and its error for a solve that fails; benchmark-table on a
+# statistics) and its errors for a solve that fails and a missing
+# command; benchmark-table on a
 # fixed Google Benchmark JSON (sized families, their exponent and the
 # per-call table).
 #   scripts_test.sh TRAJBENCH_BINARY SOURCE_DIR
@@ -27,8 +28,15 @@ if out=$("$src/scripts/callback-share" --binary "$bin" --runs 1 --intervals 20 \
   --transcription no-such-transcription 2>&1); then
   fail "callback-share succeeded with an unknown transcription: $out"
 fi
-grep -q "did not reach Optimal Solution Found" <<<"$out" ||
-  fail "callback-share's error does not say the solve failed: $out"
+grep -q "trajbench exited with status [1-9]" <<<"$out" ||
+  fail "callback-share's error does not give trajbench's exit status: $out"
+grep -q "no-such-transcription" <<<"$out" ||
+  fail "callback-share's error does not name the transcription: $out"
+if out=$("$src/scripts/callback-share" --binary "$tmp/missing" --runs 1 2>&1); then
+  fail "callback-share succeeded without a trajbench command: $out"
+fi
+grep -q "no trajbench command at $tmp/missing" <<<"$out" ||
+  fail "callback-share's error does not name the missing command: $out"
 
 cat >"$tmp/bench.json" <<'JSON'
 {"benchmarks": [

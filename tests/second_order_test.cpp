@@ -131,6 +131,13 @@ TEST(SecondOrder, ArithmeticMatchesCentralDifferences) {
   Check("-(a*c)+b", [](const auto& a, const auto& b, const auto& c) {
     return -(a * c) + b;
   });
+  // Subtracting a term nonlinear in inputs the left side lacks (the sets
+  // of -= and of binary minus).
+  Check("a-b*c", [](const auto& a, const auto& b, const auto& c) {
+    auto s = a;
+    s -= b * c;
+    return s - c * c;
+  });
   Check("compound", [](const auto& a, const auto& b, const auto& c) {
     auto s = a;
     s *= b;
@@ -200,6 +207,29 @@ TEST(SecondOrder, FunctionsMatchCentralDifferences) {
   Check("pow(a*b+c,1)", [](const auto& a, const auto& b, const auto& c) {
     return pow(a * b + c, 1.0);
   });
+}
+
+// A function of a constant whose second derivative is infinite there
+// (pow(0, 1.5)) contributes nothing, in the dense triangle of n <= 4 as in
+// the masked one.
+template <int n>
+void CheckConstantFunction() {
+  using S = SecondOrder<n>;
+  const S a = S::Variable(0.4, 0), b = S::Variable(-0.7, n - 1);
+  const S s = pow(S(0.0), 1.5) + a * b;
+  for (int i = 0; i < n; ++i) {
+    EXPECT_TRUE(std::isfinite(s.g[i])) << "n = " << n << ", d/dz" << i;
+    for (int j = 0; j < n; ++j) {
+      EXPECT_TRUE(std::isfinite(s.Hessian(i, j)))
+          << "n = " << n << ", d2/dz" << i << "dz" << j;
+    }
+  }
+  EXPECT_EQ(s.Hessian(n - 1, 0), 1.0);
+}
+
+TEST(SecondOrder, AConstantArgumentAddsNoDerivatives) {
+  CheckConstantFunction<3>();
+  CheckConstantFunction<9>();
 }
 
 }  // namespace

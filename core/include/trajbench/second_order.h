@@ -44,7 +44,9 @@
 // the model took here): OcpProblem's compressed point Hessians check
 // themselves this way, and find their inputs by evaluating the model with
 // every input passive (problem_model.h). Inputs z_j with j >= 64 are not
-// tracked.
+// tracked, and a factor that depends only on them counts as a constant in
+// the cross terms: the sets are valid only for models of at most 64
+// inputs (OcpProblem keeps every input above that).
 #ifndef TRAJBENCH_SECOND_ORDER_H_
 #define TRAJBENCH_SECOND_ORDER_H_
 
@@ -235,7 +237,10 @@ struct SecondOrder {
   template <class F>
   void ForPairs(Mask mask, F&& f) {
     if constexpr (!kMasked || n <= 4) {
-      (void)mask;
+      // A constant (empty mask) has no pairs: skipping it keeps an
+      // infinite phi'' of a constant argument (pow(0.0, 1.5)) out of h, as
+      // the masked loop does.
+      if (kMasked && mask == 0) return;
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j <= i; ++j) f(i, j, &h[i * (i + 1) / 2 + j]);
       }
