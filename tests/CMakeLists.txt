@@ -31,6 +31,7 @@ add_executable(trajbench_tests
   derivative_test.cpp
   second_order_test.cpp
   point_hessian_test.cpp
+  problem_model_test.cpp
   hermite_simpson_test.cpp
   loader_test.cpp
   options_test.cpp

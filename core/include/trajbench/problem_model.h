@@ -553,16 +553,20 @@ class OcpProblem final : public Problem {
   }
 
   // Whether no entry is Inf or NaN (all exponent bits set), without a
-  // branch per entry: an OR over the entries, which vectorizes (a point
-  // Hessian has nz^2 of them).
+  // branch per entry (a point Hessian has nz^2 of them): adding one unit
+  // of the exponent field to the exponent bits carries into bit 63
+  // exactly when they are all set, and an OR of those sums collects it.
+  // AND, ADD and OR on 64-bit lanes vectorize on every x86-64 (a 64-bit
+  // compare needs SSE4.1, and the loop with one stayed scalar: 60 % of
+  // the wrapper of cart-pole's point Hessian).
   static bool AllFinite(const double* v, int n) {
     constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+    constexpr std::uint64_t kOne = 0x0010000000000000ULL;
     std::uint64_t bad = 0;
     for (int i = 0; i < n; ++i) {
-      bad |= static_cast<std::uint64_t>(
-          (std::bit_cast<std::uint64_t>(v[i]) & kExponent) == kExponent);
+      bad |= (std::bit_cast<std::uint64_t>(v[i]) & kExponent) + kOne;
     }
-    return bad == 0;
+    return (bad >> 63) == 0;
   }
 
   EvalStatus NonFinite(const char* what, double t) const {

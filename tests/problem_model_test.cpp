@@ -1,0 +1,111 @@
+// OcpProblem's guard on non-finite results (problem_model.h, AllFinite):
+// every output of f, its Jacobian and the point Hessian is checked, and a
+// value is non-finite exactly when it is Inf or NaN. The edges of the bit
+// test: the largest finite double, the smallest subnormal and -0.0 pass;
+// +-Inf and NaN in any entry are evaluation errors naming the function,
+// the problem and the time.
+#include "trajbench/problem_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace trajbench {
+namespace {
+
+// f = (x0 x1, sqrt(u)), L = u^2: f0 and its Jacobian (x1, x0) carry the
+// point's entries, so the test sets any of them; at u = 0, f1 is finite
+// and its derivative is not.
+struct ProductModel {
+  static constexpr int kStates = 2;
+  static constexpr int kControls = 1;
+  static PluginMeta Meta() {
+    PluginMeta m;
+    m.name = "product";
+    return m;
+  }
+  explicit ProductModel(const Options&) {}
+  ProblemInfo Info() const {
+    ProblemInfo i;
+    i.state_names = {"a", "b"};
+    i.control_names = {"u"};
+    i.x_lower = i.x0_lower = i.xf_lower = {-kInfinity, -kInfinity};
+    i.x_upper = i.x0_upper = i.xf_upper = {kInfinity, kInfinity};
+    i.u_lower = {-kInfinity};
+    i.u_upper = {kInfinity};
+    return i;
+  }
+  template <class S>
+  Vec<S, 2> Dynamics(const S&, const Vec<S, 2>& x, const Vec<S, 1>& u) const {
+    using std::sqrt;
+    return Vec<S, 2>(x(0) * x(1), sqrt(u(0)));
+  }
+  template <class S>
+  S RunningCost(const S&, const Vec<S, 2>&, const Vec<S, 1>& u) const {
+    return u(0) * u(0);
+  }
+  template <class S>
+  S TerminalCost(const S&, const Vec<S, 2>&) const {
+    return S(0.0);
+  }
+};
+
+TEST(ProblemModel, FiniteExtremesPassAndInfOrNanIsAnEvaluationError) {
+  OcpProblem<ProductModel> p(Options{});
+  constexpr double kMax = std::numeric_limits<double>::max();
+  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double nan = std::nan("");
+  double f[2], jac[2 * 4], hess[4 * 4];
+  const double mu[2] = {1.0, 1.0};
+  // (x0, x1): f0 = x0 x1, df0/dx = (x1, x0).
+  for (const auto& [x0, x1] : std::vector<std::pair<double, double>>{
+           {kMax, 1.0}, {-kMax, 1.0}, {kTiny, 1.0}, {-0.0, 1.0}, {1.0, 1.0}}) {
+    const double x[2] = {x0, x1}, u[1] = {0.5};
+    EXPECT_EQ(p.Dynamics(0.0, x, u, f, nullptr), EvalStatus::kOk) << x0;
+    EXPECT_EQ(p.Dynamics(0.0, x, u, f, jac), EvalStatus::kOk) << x0;
+    EXPECT_EQ(p.PointHessian(0.0, x, u, mu, 1.0, nullptr, hess),
+              EvalStatus::kOk)
+        << x0;
+  }
+  // Inf or NaN in the value (kMax * 2 overflows), in the Jacobian only
+  // (x1 = Inf with x0 = 0 gives f0 = NaN as well), and NaN alone.
+  for (const auto& [x0, x1] :
+       std::vector<std::pair<double, double>>{{kMax, 2.0},
+                                              {-kMax, 2.0},
+                                              {kInf, 1.0},
+                                              {1.0, -kInf},
+                                              {nan, 1.0},
+                                              {1.0, nan}}) {
+    const double x[2] = {x0, x1}, u[1] = {0.5};
+    EXPECT_EQ(p.Dynamics(1.5, x, u, f, nullptr), EvalStatus::kEvalError)
+        << x0 << ", " << x1;
+    EXPECT_EQ(p.Dynamics(1.5, x, u, f, jac), EvalStatus::kEvalError)
+        << x0 << ", " << x1;
+    const std::string message = p.last_error();
+    EXPECT_EQ(
+        message.rfind("dynamics of 'product' is not finite at t = 1.5", 0), 0u)
+        << message;
+  }
+  // Only the Jacobian: at u = 0, sqrt(u) = 0 and its derivative is Inf.
+  {
+    const double x[2] = {1.0, 1.0}, u0[1] = {0.0};
+    EXPECT_EQ(p.Dynamics(0.5, x, u0, f, nullptr), EvalStatus::kOk);
+    EXPECT_EQ(p.Dynamics(0.5, x, u0, f, jac), EvalStatus::kEvalError);
+  }
+  // Only the point Hessian: finite entries weighted by an infinite mu_0.
+  const double x[2] = {1.0, 1.0}, u[1] = {0.5};
+  const double mu_inf[2] = {kInf, 0.0};
+  EXPECT_EQ(p.PointHessian(2.0, x, u, mu_inf, 1.0, nullptr, hess),
+            EvalStatus::kEvalError);
+  EXPECT_EQ(std::string(p.last_error())
+                .rfind("point Hessian of 'product' is not finite at t = 2", 0),
+            0u)
+      << p.last_error();
+}
+
+}  // namespace
+}  // namespace trajbench
