@@ -88,12 +88,13 @@ template <class Model>
 std::vector<double> DenseHessian(const Model& m, double t, const double* x,
                                  const double* u, const double* mu, double w,
                                  const double* nu = nullptr) {
-  constexpr int nx = Model::kStates, nu_ = Model::kControls, nz = nx + nu_ + 1;
+  constexpr int nx = Model::kStates, ncontrols = Model::kControls,
+                nz = nx + ncontrols + 1;
   using T = SecondOrder<nz>;
   Vec<T, nx> xs;
-  Vec<T, nu_> us;
+  Vec<T, ncontrols> us;
   for (int j = 0; j < nx; ++j) xs(j) = T::Variable(x[j], j);
-  for (int j = 0; j < nu_; ++j) us(j) = T::Variable(u[j], nx + j);
+  for (int j = 0; j < ncontrols; ++j) us(j) = T::Variable(u[j], nx + j);
   const T ts = T::Variable(t, nz - 1);
   const Vec<T, nx> f = m.Dynamics(ts, xs, us);
   T s = w * m.RunningCost(ts, xs, us);

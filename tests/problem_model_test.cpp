@@ -71,8 +71,8 @@ TEST(ProblemModel, FiniteExtremesPassAndInfOrNanIsAnEvaluationError) {
               EvalStatus::kOk)
         << x0;
   }
-  // Inf or NaN in the value (kMax * 2 overflows), in the Jacobian only
-  // (x1 = Inf with x0 = 0 gives f0 = NaN as well), and NaN alone.
+  // Inf or NaN in the value: kMax * 2 overflows, or an entry of the point
+  // is infinite or NaN.
   for (const auto& [x0, x1] :
        std::vector<std::pair<double, double>>{{kMax, 2.0},
                                               {-kMax, 2.0},
@@ -97,14 +97,17 @@ TEST(ProblemModel, FiniteExtremesPassAndInfOrNanIsAnEvaluationError) {
     EXPECT_EQ(p.Dynamics(0.5, x, u0, f, jac), EvalStatus::kEvalError);
   }
   // Only the point Hessian: finite entries weighted by an infinite mu_0.
-  const double x[2] = {1.0, 1.0}, u[1] = {0.5};
-  const double mu_inf[2] = {kInf, 0.0};
-  EXPECT_EQ(p.PointHessian(2.0, x, u, mu_inf, 1.0, nullptr, hess),
-            EvalStatus::kEvalError);
-  EXPECT_EQ(std::string(p.last_error())
-                .rfind("point Hessian of 'product' is not finite at t = 2", 0),
-            0u)
-      << p.last_error();
+  {
+    const double x[2] = {1.0, 1.0}, u[1] = {0.5};
+    const double mu_inf[2] = {kInf, 0.0};
+    EXPECT_EQ(p.PointHessian(2.0, x, u, mu_inf, 1.0, nullptr, hess),
+              EvalStatus::kEvalError);
+    EXPECT_EQ(
+        std::string(p.last_error())
+            .rfind("point Hessian of 'product' is not finite at t = 2", 0),
+        0u)
+        << p.last_error();
+  }
 }
 
 }  // namespace

@@ -95,18 +95,20 @@ void CheckPattern(const std::string& name, F&& f) {
     };
     evaluations.push_back(f(input(0), input(1), input(2)));
   }
-  for (size_t e = 0; e < evaluations.size(); ++e) {
-    const P& pat = evaluations[e];
-    EXPECT_DOUBLE_EQ(pat.value(), at.value()) << name;
-    for (int i = 0; i < 3; ++i) {
-      bool row = false;
-      for (int j = 0; j < 3; ++j) row |= at.Hessian(i, j) != 0.0;
-      EXPECT_EQ(((at.nl >> i) & 1) != 0, row) << name << ": input " << i;
+  for (int i = 0; i < 3; ++i) {
+    bool row = false;
+    for (int j = 0; j < 3; ++j) row |= at.Hessian(i, j) != 0.0;
+    EXPECT_EQ(((at.nl >> i) & 1) != 0, row) << name << ": input " << i;
+    for (size_t e = 0; e < evaluations.size(); ++e) {
+      const P& pat = evaluations[e];
       EXPECT_EQ(((pat.nl >> i) & 1) != 0, row)
           << name << ": input " << i << ", evaluation " << e;
       EXPECT_EQ(((pat.lin >> i) & 1) != 0, at.g[i] != 0.0)
           << name << ": input " << i << ", evaluation " << e;
     }
+  }
+  for (const P& pat : evaluations) {
+    EXPECT_DOUBLE_EQ(pat.value(), at.value()) << name;
   }
 }
 
