@@ -28,3 +28,25 @@ function(trajbench_add_plugin target)
     install(TARGETS ${target} LIBRARY DESTINATION ${TRAJBENCH_PLUGIN_INSTALL_DIR})
   endif()
 endfunction()
+
+# Builds the generator program `target` from SOURCES (a main that calls
+# trajbench::codegen::WriteGeneratedHeader) and runs it to write
+# DIRECTORY/HEADER, the derivative code of its models (trajbench/codegen.h).
+# A target that includes the header lists it among its sources (same
+# directory) or depends on a target that does.
+function(trajbench_generate_derivatives target)
+  cmake_parse_arguments(ARG "" "DIRECTORY;HEADER" "SOURCES" ${ARGN})
+  add_executable(${target} ${ARG_SOURCES})
+  if(TARGET trajbench::sdk)
+    target_link_libraries(${target} PRIVATE trajbench::sdk)
+  else()
+    target_link_libraries(${target} PRIVATE trajbench_sdk)
+  endif()
+  add_custom_command(
+    OUTPUT ${ARG_DIRECTORY}/${ARG_HEADER}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_DIRECTORY}
+    COMMAND ${target} ${ARG_DIRECTORY}/${ARG_HEADER}
+    DEPENDS ${target}
+    COMMENT "Generating derivative code: ${ARG_HEADER}"
+    VERBATIM)
+endfunction()

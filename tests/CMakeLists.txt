@@ -61,6 +61,7 @@ add_test(NAME install_out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(install_out_of_tree_plugin PROPERTIES RUN_SERIAL TRUE)
+add_subdirectory(codegen)
 add_subdirectory(problems)
 add_subdirectory(solvers)
 

@@ -57,6 +57,13 @@
 // derivative checks compare the result with differences of the AD gradients, as
 // for every problem.
 //
+// Generated code. OcpProblem<Model, Generated> takes a second, optional
+// parameter: derivative code generated at build time from a trace of the
+// model (trace.h, codegen.h; problems/CMakeLists.txt shows the build
+// rules). Point Hessians then run that straight-line code (cart-pole: 64
+// against 291 ns), wherever it is valid (see Generated below), and
+// SecondOrder elsewhere. OcpProblem<Model> alone is SecondOrder only.
+//
 // Every non-finite result is an evaluation error, with a message that names
 // the function, the problem and the time.
 #ifndef TRAJBENCH_PROBLEM_MODEL_H_
@@ -77,6 +84,7 @@
 #include "trajbench/plugin_meta.h"
 #include "trajbench/problem.h"
 #include "trajbench/second_order.h"
+#include "trajbench/trace.h"
 
 namespace trajbench {
 
@@ -132,7 +140,88 @@ class HessianTerms {
   double* hess_;
 };
 
+template <class M>
+constexpr bool HasHessianHooks() {
+  constexpr int nz = M::kStates + M::kControls + 1;
+  return requires(const M& m, HessianTerms<nz>& h, const double* p) {
+    m.PointHessian(h, p, 0.0, p);
+  };
+}
+
+// A point of the problem's box at `fraction` of it, where the model is
+// probed at construction (FindHessianInputs) and traced for generated
+// code: each entry of x and u at lower + fraction (upper - lower) of its
+// finite bounds (else 0 for the midpoint, -0.6 below it and 0.8 above), t
+// at the same fraction of the horizon (of [t_0, t_0 + 1] when t_f is free).
+inline void ProbePoint(const ProblemInfo& info, double fraction, double* t,
+                       double* x, double* u) {
+  auto pick = [&](double lo, double hi) {
+    if (std::isfinite(lo) && std::isfinite(hi))
+      return lo + fraction * (hi - lo);
+    return fraction == 0.5 ? 0.0 : (fraction < 0.5 ? -0.6 : 0.8);
+  };
+  for (int j = 0; j < info.nx(); ++j) {
+    x[j] = pick(info.x_lower[j], info.x_upper[j]);
+  }
+  for (int j = 0; j < info.nu(); ++j) {
+    u[j] = pick(info.u_lower[j], info.u_upper[j]);
+  }
+  const double tf =
+      std::isfinite(info.final_time) ? info.final_time : info.initial_time + 1;
+  *t = info.initial_time + fraction * (tf - info.initial_time);
+}
+
+// The tape (trace.h) of the model's f, L and c (outputs in that order) at
+// its probe point's midpoint: what codegen.h generates code from, and what
+// OcpProblem compares generated code with. May throw what the model throws.
 template <class Model>
+codegen::Tape TraceModel(const Model& model, const ProblemInfo& info) {
+  constexpr int kNx = Model::kStates, kNu = Model::kControls;
+  constexpr int kNc = internal::PathCount<Model>();
+  using codegen::Traced;
+  double t, x[kNx], u[kNu > 0 ? kNu : 1];
+  ProbePoint(info, 0.5, &t, x, u);
+  codegen::Tape tape;
+  codegen::TapeScope scope(&tape);
+  Vec<Traced, kNx> xs;
+  Vec<Traced, kNu> us;
+  for (int j = 0; j < kNx; ++j) xs(j) = Traced::Input(x[j], j);
+  for (int j = 0; j < kNu; ++j) us(j) = Traced::Input(u[j], kNx + j);
+  const Traced ts = Traced::Input(t, kNx + kNu);
+  const Vec<Traced, kNx> f = model.Dynamics(ts, xs, us);
+  for (int r = 0; r < kNx; ++r) tape.outputs.push_back(f(r).Node());
+  tape.outputs.push_back(model.RunningCost(ts, xs, us).Node());
+  if constexpr (kNc > 0) {
+    const Vec<Traced, kNc> c = model.PathConstraints(ts, xs, us);
+    for (int r = 0; r < kNc; ++r) tape.outputs.push_back(c(r).Node());
+  }
+  return tape;
+}
+
+// The default of OcpProblem's second parameter: no generated code. A
+// generated type (codegen.h, written by a generator at build time) has
+//   static constexpr bool kAvailable = true;
+//   static constexpr int kStructure[];  // Tape::Structure() it was made from.
+//   static bool PointHessian(const double* c, const double* z,
+//       const double* mu, double w, const double* nu, double* hess);
+struct NoGeneratedCode {
+  static constexpr bool kAvailable = false;
+};
+
+namespace generated {
+// The generated code of Model: specialized by the headers that generators
+// write (codegen.h's GeneratedHeader), none otherwise.
+template <class Model>
+struct PointDerivatives : NoGeneratedCode {};
+}  // namespace generated
+
+// Generated: see NoGeneratedCode. OcpProblem<Model, Generated> evaluates
+// point Hessians by the generated code when the model, traced at
+// construction with this instance's parameters, gives the tape the code
+// was generated from (then the tape's constants are the code's), and a
+// point has the traced branches; otherwise, and wherever the generated
+// result is not finite, by SecondOrder as below.
+template <class Model, class Generated = NoGeneratedCode>
 class OcpProblem final : public Problem {
  public:
   static constexpr int kNx = Model::kStates;
@@ -165,7 +254,11 @@ class OcpProblem final : public Problem {
       throw std::logic_error("problem '" + info_.name + "': " + problem);
     }
     FindHessianInputs();
+    UseGeneratedCode();
   }
+
+  // Whether point Hessians run generated code (see Generated above).
+  bool uses_generated_code() const { return generated_; }
 
   // The entries of z = (x, u, t) on which the point Hessian can be nonzero,
   // increasing (all kNz for a model with Hessian hooks).
@@ -268,10 +361,7 @@ class OcpProblem final : public Problem {
     return Guard(
         "point Hessian", t,
         [&] {
-          if constexpr (requires(const Model& m, HessianTerms<kNz>& h,
-                                 const double* p) {
-                          m.PointHessian(h, p, 0.0, p);
-                        }) {
+          if constexpr (HasHessianHooks<Model>()) {
             double z[kNz];
             for (int j = 0; j < kNz; ++j) {
               z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
@@ -279,6 +369,19 @@ class OcpProblem final : public Problem {
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
+            if constexpr (Generated::kAvailable) {
+              if (generated_) {
+                double z[kNz];
+                for (int j = 0; j < kNz; ++j) {
+                  z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
+                }
+                if (Generated::PointHessian(constants_.data(), z, mu, w, nu,
+                                            hess) &&
+                    AllFinite(hess, kNz * kNz)) {
+                  return;
+                }
+              }
+            }
             // The inputs found at construction, unless this point takes a
             // branch that reaches others: then every input (exact for any
             // model).
@@ -463,29 +566,13 @@ class OcpProblem final : public Problem {
     every_.clear();
     std::uint64_t mask = 0;
     bool all = kNz > 64;
-    if constexpr (requires(const Model& m, HessianTerms<kNz>& h,
-                           const double* p) { m.PointHessian(h, p, 0.0, p); }) {
-      all = true;
-    }
-    const double tf = std::isfinite(info_.final_time) ? info_.final_time
-                                                      : info_.initial_time + 1;
+    if constexpr (HasHessianHooks<Model>()) all = true;
     for (double frac : {0.5, 0.2, 0.75}) {
       if (all) break;
-      auto pick = [&](double lo, double hi) {
-        if (std::isfinite(lo) && std::isfinite(hi))
-          return lo + frac * (hi - lo);
-        return frac == 0.5 ? 0.0 : (frac < 0.5 ? -0.6 : 0.8);
-      };
-      double x[kNx], u[kNu > 0 ? kNu : 1];
-      for (int j = 0; j < kNx; ++j) {
-        x[j] = pick(info_.x_lower[j], info_.x_upper[j]);
-      }
-      for (int j = 0; j < kNu; ++j) {
-        u[j] = pick(info_.u_lower[j], info_.u_upper[j]);
-      }
+      double t, x[kNx], u[kNu > 0 ? kNu : 1];
+      ProbePoint(info_, frac, &t, x, u);
       try {
-        mask |= NonlinearInputs(
-            info_.initial_time + frac * (tf - info_.initial_time), x, u);
+        mask |= NonlinearInputs(t, x, u);
       } catch (...) {
         all = true;
       }
@@ -496,6 +583,24 @@ class OcpProblem final : public Problem {
       if (all || (mask >> j & 1)) {
         position_[j] = static_cast<int>(active_.size());
         active_.push_back(j);
+      }
+    }
+  }
+
+  // generated_: whether this instance's tape is the one Generated was made
+  // from (then constants_ holds its constants). A model that throws when
+  // traced keeps SecondOrder.
+  void UseGeneratedCode() {
+    if constexpr (Generated::kAvailable && !HasHessianHooks<Model>()) {
+      try {
+        const codegen::Tape tape = TraceModel(model_, info_);
+        const std::vector<int> structure = tape.Structure();
+        generated_ = std::equal(structure.begin(), structure.end(),
+                                std::begin(Generated::kStructure),
+                                std::end(Generated::kStructure));
+        if (generated_) constants_ = tape.constants;
+      } catch (...) {
+        generated_ = false;
       }
     }
   }
@@ -581,6 +686,8 @@ class OcpProblem final : public Problem {
   std::vector<int> active_;    // See hessian_inputs().
   std::vector<int> position_;  // Of each input in active_, or -1.
   std::vector<int> every_;     // 0, 1, ..., kNz - 1.
+  bool generated_ = false;     // See UseGeneratedCode().
+  std::vector<double> constants_;
 };
 
 }  // namespace trajbench
