@@ -16,9 +16,11 @@ Method ParseMethod(const std::string& name) {
 
 SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
                                      int substeps, double newton_tolerance,
-                                     int newton_max_iterations)
+                                     int newton_max_iterations,
+                                     bool time_derivatives)
     : problem_(problem),
       substeps_(substeps),
+      time_(time_derivatives),
       newton_tol_(newton_tolerance),
       newton_max_(newton_max_iterations) {
   const ProblemInfo& info = problem.info();
@@ -26,6 +28,7 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   nu_ = info.nu();
   nz_ = nx_ + nu_ + 1;
   nq_ = nx_ + 2 * nu_ + 1;
+  nqa_ = time_ ? nq_ : nq_ - 1;
   switch (method) {
     case Method::kEulerForward:
       a_ = Eigen::MatrixXd::Zero(1, 1);
@@ -221,7 +224,9 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
         Axpy(nx * nq, h * a_(i, l), rec[l].dk.data(), zy);
         sum_k_ += a_(i, l) * k_[l];
       }
-      for (int p = 0; p < nx; ++p) zy[p * nq + iS] += dtau * sum_k_(p);
+      if (time_) {
+        for (int p = 0; p < nx; ++p) zy[p * nq + iS] += dtau * sum_k_(p);
+      }
       // dk_i/dq = J_y dy_i/dq + J_u du_i/dq + J_t dt_i/dq (without the
       // implicit k_i term).
       const double* J = r.jac.data();
@@ -233,20 +238,22 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
         const auto jy = r.jac.leftCols(nx);
         rhs_ = r.dk;
         newton_rhs_.noalias() = jy * k_[i];
-        rhs_.col(iS) += a * dtau * newton_rhs_;
+        if (time_) rhs_.col(iS) += a * dtau * newton_rhs_;
         newton_m_ = -h * a * jy;
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
         dk_solved_ = lu_.solve(rhs_);
         r.dk = dk_solved_;
         Axpy(nx * nq, h * a, dk, zy);
-        for (int p = 0; p < nx; ++p) zy[p * nq + iS] += a * dtau * k_[i](p);
+        if (time_) {
+          for (int p = 0; p < nx; ++p) zy[p * nq + iS] += a * dtau * k_[i](p);
+        }
       }
       // d(h b_i L_i)/dq = h b_i dL_i/dq + b_i L_i dh/dq.
       double* dl = r.dl.data();
       ChainToQ(r.lgrad.data(), r, dl);
       Axpy(nq, h * b_(i), dl, dcost);
-      dcost[iS] += b_(i) * l * dtau;
+      if (time_) dcost[iS] += b_(i) * l * dtau;
     }
     out->cost += h * step_cost;
     // x_{j+1} = x_j + h sum b_i k_i.
@@ -257,7 +264,9 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
       for (int i = 0; i < stages_; ++i) {
         Axpy(nx * nq, h * b_(i), rec[i].dk.data(), X);
       }
-      for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k_(p);
+      if (time_) {
+        for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k_(p);
+      }
     }
     if (!x_.allFinite()) {
       *error = "the integration diverged (non-finite state) at t = " +
@@ -343,6 +352,7 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
     xbar_ = xbar_next_;
     for (int i = 0; i < stages_; ++i) {
       kbar_[i] = h * b_(i) * xbar_next_;
+      if (!time_) continue;  // c only feeds row and column S.
       const double* dk = rec[i].dk.data();
       for (int p = 0; p < nx; ++p) {
         Axpy(nq, b_(i) * xbar_next_(p), dk + p * nq, c);
@@ -368,7 +378,7 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
         lu_.compute(newton_m_);
         stage_bar_ = lu_.solve(adj_rhs_);
         kbar_[i] += h * a * stage_bar_;
-        for (int p = 0; p < nx; ++p) {
+        for (int p = 0; p < nx && time_; ++p) {
           Axpy(nq, a * stage_bar_(p), r.dk.data() + p * nq, c);
         }
       } else {
@@ -376,7 +386,7 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
         for (int l = 0; l < i; ++l) {
           if (a_(i, l) == 0.0) continue;
           kbar_[l] += h * a_(i, l) * stage_bar_;
-          for (int p = 0; p < nx; ++p) {
+          for (int p = 0; p < nx && time_; ++p) {
             Axpy(nq, a_(i, l) * stage_bar_(p), rec[l].dk.data() + p * nq, c);
           }
         }
@@ -396,8 +406,10 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
   // dh = dtau e_S: the bilinear terms fill row and column S.
   hess->resize(nq, nq);
   *hess = hrow_;
-  hess->row(iS) += dtau * c_row_;
-  hess->col(iS) += dtau * c_row_.transpose();
+  if (time_) {
+    hess->row(iS) += dtau * c_row_;
+    hess->col(iS) += dtau * c_row_.transpose();
+  }
   return EvalStatus::kOk;
 }
 
@@ -406,13 +418,13 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
   const int nx = nx_, nu = nu_, nq = nq_;
   std::fill(out, out + nq, 0.0);
   for (int b = 0; b < nx; ++b) {
-    if (g[b] != 0.0) Axpy(nq, g[b], r.zy.data() + b * nq, out);
+    if (g[b] != 0.0) Axpy(nqa_, g[b], r.zy.data() + b * nq, out);
   }
   for (int b = 0; b < nu; ++b) {
     out[nx + b] += (1 - r.theta) * g[nx + b];
     out[nx + nu + b] += r.theta * g[nx + b];
   }
-  out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
+  if (time_) out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
 }
 
 void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
@@ -436,16 +448,18 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
     const double* zb = zy + b * nq;
     const double* wb = W + b * nq;
     for (int a = 0; a < nq; ++a) {
-      if (zb[a] != 0.0) Axpy(nq, zb[a], wb, hrow + a * nq);
+      if (zb[a] != 0.0) Axpy(nqa_, zb[a], wb, hrow + a * nq);
     }
   }
   for (int b = 0; b < nu; ++b) {
     if (!live_[nx + b]) continue;
     const double* wb = W + (nx + b) * nq;
-    Axpy(nq, 1 - r.theta, wb, hrow + (nx + b) * nq);
-    Axpy(nq, r.theta, wb, hrow + (nx + nu + b) * nq);
+    Axpy(nqa_, 1 - r.theta, wb, hrow + (nx + b) * nq);
+    Axpy(nqa_, r.theta, wb, hrow + (nx + nu + b) * nq);
   }
-  if (live_[nx + nu]) Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
+  if (time_ && live_[nx + nu]) {
+    Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
+  }
 }
 
 }  // namespace trajbench::shooting

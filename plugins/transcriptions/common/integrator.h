@@ -88,8 +88,13 @@ struct SegmentOutput {
 
 class SegmentIntegrator {
  public:
+  // time_derivatives: whether S is a variable (free final time). When it
+  // is not, nothing is computed for it: the S column of dx, dcost and the
+  // stages' sensitivities stays zero, and so do Hessian's row and column
+  // S (the bilinear terms of h, which only they receive, are skipped).
   SegmentIntegrator(const Problem& problem, Method method, int substeps,
-                    double newton_tolerance, int newton_max_iterations);
+                    double newton_tolerance, int newton_max_iterations,
+                    bool time_derivatives = true);
 
   int nq() const { return nq_; }
   // Sizes every field of out for this integrator, so that evaluations do
@@ -127,6 +132,8 @@ class SegmentIntegrator {
 
   const Problem& problem_;
   int nx_, nu_, nz_, nq_, substeps_, stages_;
+  bool time_;  // time_derivatives.
+  int nqa_;    // The columns of q computed: nq_, or nq_ - 1 without S.
   double newton_tol_;
   int newton_max_;
   bool implicit_;

@@ -65,7 +65,8 @@ class SingleShootingNlp final : public TranscribedNlp {
         forward_gradient_(forward_gradient),
         tau_(grid.tau),
         integrator_(problem, config.method, config.substeps,
-                    config.newton_tolerance, config.newton_max_iterations) {
+                    config.newton_tolerance, config.newton_max_iterations,
+                    problem.info().free_final_time) {
     nx_ = info_.nx();
     nu_ = info_.nu();
     nc_ = info_.num_path;
