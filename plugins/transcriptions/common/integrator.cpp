@@ -118,13 +118,54 @@ inline void Axpy(int n, double a, const double* x, double* y) {
 }
 }  // namespace
 
+// The sizes of q for which the sensitivity arithmetic is compiled with a
+// fixed row length (unrolled rows, no loop remainder: the rows are 4 to 10
+// entries, where the run-time loop's setup costs as much as its
+// arithmetic); 0: any other, at run time.
+#define TRAJBENCH_FIXED_NQ(X) X(4) X(5) X(6) X(7) X(8) X(9) X(10)
+
 EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
                                         double tau_b, const double* xa,
                                         const double* ua, const double* ub,
                                         bool derivatives, SegmentOutput* out,
                                         std::string* error) {
+  switch (nq_) {
+#define TRAJBENCH_CASE(n)                                                    \
+  case n:                                                                    \
+    return IntegrateImpl<n>(t0, span, tau_a, tau_b, xa, ua, ub, derivatives, \
+                            out, error);
+    TRAJBENCH_FIXED_NQ(TRAJBENCH_CASE)
+#undef TRAJBENCH_CASE
+    default:
+      return IntegrateImpl<0>(t0, span, tau_a, tau_b, xa, ua, ub, derivatives,
+                              out, error);
+  }
+}
+
+EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
+                                      const double* weight, double cost_weight,
+                                      Eigen::MatrixXd* hess,
+                                      std::string* error) {
+  switch (nq_) {
+#define TRAJBENCH_CASE(n) \
+  case n:                 \
+    return HessianImpl<n>(forward, weight, cost_weight, hess, error);
+    TRAJBENCH_FIXED_NQ(TRAJBENCH_CASE)
+#undef TRAJBENCH_CASE
+    default:
+      return HessianImpl<0>(forward, weight, cost_weight, hess, error);
+  }
+}
+
+template <int NQ>
+EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
+                                            double tau_a, double tau_b,
+                                            const double* xa, const double* ua,
+                                            const double* ub, bool derivatives,
+                                            SegmentOutput* out,
+                                            std::string* error) {
   const int M = substeps_;
-  const int nx = nx_, nu = nu_, nz = nz_, nq = nq_;
+  const int nx = nx_, nu = nu_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
   const double dtau = (tau_b - tau_a) / M;
   const double h = dtau * span;
   const Eigen::Map<const Eigen::VectorXd> Ua(ua, nu), Ub(ub, nu);
@@ -231,7 +272,7 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
       // implicit k_i term).
       const double* J = r.jac.data();
       double* dk = r.dk.data();
-      for (int p = 0; p < nx; ++p) ChainToQ(J + p * nz, r, dk + p * nq);
+      for (int p = 0; p < nx; ++p) ChainToQ<NQ>(J + p * nz, r, dk + p * nq);
       if (implicit_) {
         // (I - h a J_y) dk = rhs + a J_y k_i dh, then dy += h a dk + a k_i dh.
         const double a = a_(i, i);
@@ -251,7 +292,7 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
       }
       // d(h b_i L_i)/dq = h b_i dL_i/dq + b_i L_i dh/dq.
       double* dl = r.dl.data();
-      ChainToQ(r.lgrad.data(), r, dl);
+      ChainToQ<NQ>(r.lgrad.data(), r, dl);
       Axpy(nq, h * b_(i), dl, dcost);
       if (time_) dcost[iS] += b_(i) * l * dtau;
     }
@@ -328,12 +369,14 @@ EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
 // The forward pass (Integrate with derivatives) stores Z_i = d(y_i, u_i,
 // t_i)/dq, dk_i and dL_i, the same sensitivities as the Jacobian, so the
 // Hessian is the reverse sweep alone.
-EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
-                                      const double* weight, double cost_weight,
-                                      Eigen::MatrixXd* hess,
-                                      std::string* error) {
+template <int NQ>
+EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
+                                          const double* weight,
+                                          double cost_weight,
+                                          Eigen::MatrixXd* hess,
+                                          std::string* error) {
   const int M = substeps_;
-  const int nx = nx_, nz = nz_, nq = nq_;
+  const int nx = nx_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
   if (!forward.has_stages) {
     *error =
         "SegmentIntegrator::Hessian needs the stages of an integration "
@@ -399,7 +442,7 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
         *error = problem_.last_error();
         return s;
       }
-      AddStageHessian(r, point_hess_.data(), hrow_.data());
+      AddStageHessian<NQ>(r, point_hess_.data(), hrow_.data());
     }
     xbar_next_ = xbar_;
   }
@@ -413,12 +456,16 @@ EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
   return EvalStatus::kOk;
 }
 
+template <int NQ>
 void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
                                  double* out) const {
-  const int nx = nx_, nu = nu_, nq = nq_;
+  // With a fixed NQ the rows run over S too: its entries are zero without
+  // time derivatives, and the row stays unrolled.
+  const int nx = nx_, nu = nu_, nq = NQ > 0 ? NQ : nq_;
+  const int nqa = NQ > 0 ? NQ : nqa_;
   std::fill(out, out + nq, 0.0);
   for (int b = 0; b < nx; ++b) {
-    if (g[b] != 0.0) Axpy(nqa_, g[b], r.zy.data() + b * nq, out);
+    if (g[b] != 0.0) Axpy(nqa, g[b], r.zy.data() + b * nq, out);
   }
   for (int b = 0; b < nu; ++b) {
     out[nx + b] += (1 - r.theta) * g[nx + b];
@@ -427,9 +474,11 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
   if (time_) out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
 }
 
+template <int NQ>
 void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
                                         double* hrow) {
-  const int nx = nx_, nu = nu_, nz = nz_, nq = nq_;
+  const int nx = nx_, nu = nu_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
+  const int nqa = NQ > 0 ? NQ : nqa_;
   const int iS = nx + 2 * nu;
   const double* zy = r.zy.data();
   // W = P Z (nz x nq, row-major). P is symmetric, so its row a is
@@ -440,7 +489,7 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   for (int a = 0; a < nz; ++a) {
     const double* pa = p + a * nz;
     live_[a] = std::any_of(pa, pa + nz, [](double v) { return v != 0.0; });
-    if (live_[a]) ChainToQ(pa, r, W + a * nq);
+    if (live_[a]) ChainToQ<NQ>(pa, r, W + a * nq);
   }
   // H += Z^T W, row by row of H: row a of Z^T W is sum_b Z(b, a) W(b, :).
   for (int b = 0; b < nx; ++b) {
@@ -448,14 +497,14 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
     const double* zb = zy + b * nq;
     const double* wb = W + b * nq;
     for (int a = 0; a < nq; ++a) {
-      if (zb[a] != 0.0) Axpy(nqa_, zb[a], wb, hrow + a * nq);
+      if (zb[a] != 0.0) Axpy(nqa, zb[a], wb, hrow + a * nq);
     }
   }
   for (int b = 0; b < nu; ++b) {
     if (!live_[nx + b]) continue;
     const double* wb = W + (nx + b) * nq;
-    Axpy(nqa_, 1 - r.theta, wb, hrow + (nx + b) * nq);
-    Axpy(nqa_, r.theta, wb, hrow + (nx + nu + b) * nq);
+    Axpy(nqa, 1 - r.theta, wb, hrow + (nx + b) * nq);
+    Axpy(nqa, r.theta, wb, hrow + (nx + nu + b) * nq);
   }
   if (time_ && live_[nx + nu]) {
     Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
