@@ -41,10 +41,11 @@ add_executable(trajbench_tests
   free_final_time_test.cpp
   convergence_test.cpp
   suite_test.cpp
-  initializer_test.cpp)
+  initializer_test.cpp
+  integrator_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_warnings
-                      GTest::gtest_main)
+target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
+                      trajbench_warnings GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"

@@ -399,7 +399,7 @@ std::string GenerateSpecialization(const std::string& type_name,
     try {
       const Model model(options);
       tape = TraceModel(model, model.Info());
-    } catch (const std::exception&) {
+    } catch (...) {
       return "";
     }
     std::ostringstream out;

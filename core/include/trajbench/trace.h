@@ -1,7 +1,7 @@
 // Traced: a scalar that records the operations of a model, evaluated at one
 // point, as a tape (a straight-line program of elementals, Griewank and
 // Walther, "Evaluating Derivatives", 2nd ed., ch. 2). The tape is what the
-// derivative code generator (point_hessian_codegen.h) differentiates and
+// derivative code generator (codegen.h) differentiates and
 // writes out as C++; OcpProblem (problem_model.h) traces its model again at
 // construction to check that the generated code is the code of its model
 // and to read the constants it needs.
@@ -20,6 +20,12 @@
 // abs(a) is a guard (a < 0) and a negation or not; pow(a, 1) is a itself
 // (as SecondOrder's). Two traces of the same model with the same branches
 // give the same nodes, up to the constants' values (Structure()).
+//
+// A model traced must not turn a traced value into a double (value(), or a
+// library call on it): the double would enter the tape as a constant, fixed
+// at the traced point, and the generated code would be wrong elsewhere with
+// the same structure. A model written once for every scalar type cannot:
+// it also compiles with S = double, which has no value().
 //
 // Not thread-safe: one tape is active per thread (TapeScope), and Traced
 // values must not outlive it.
