@@ -81,11 +81,24 @@ struct EveryFunction {
   double p_, k_;
 };
 
-// Branches on x_0 (traced at the box's midpoint 0.5: the first branch) and
-// an abs of x_1 - 0.3 (traced positive).
-struct Branchy {
+// Two states, one control, L = u^2, Phi = 0: the part of the models below
+// that their tests do not look at.
+struct TwoStatesOneControl {
   static constexpr int kStates = 2;
   static constexpr int kControls = 1;
+  template <class S>
+  S RunningCost(const S&, const Vec<S, 2>&, const Vec<S, 1>& u) const {
+    return u(0) * u(0);
+  }
+  template <class S>
+  S TerminalCost(const S&, const Vec<S, 2>&) const {
+    return S(0.0);
+  }
+};
+
+// Branches on x_0 (traced at the box's midpoint 0.5: the first branch) and
+// an abs of x_1 - 0.3 (traced positive).
+struct Branchy : TwoStatesOneControl {
   static PluginMeta Meta() {
     PluginMeta m;
     m.name = "test-branchy";
@@ -104,21 +117,11 @@ struct Branchy {
     }
     return Vec<S, 2>(f0, abs(x(1) - 0.3) * x(1) * u(0));
   }
-  template <class S>
-  S RunningCost(const S&, const Vec<S, 2>&, const Vec<S, 1>& u) const {
-    return u(0) * u(0);
-  }
-  template <class S>
-  S TerminalCost(const S&, const Vec<S, 2>&) const {
-    return S(0.0);
-  }
 };
 
 // f_1 = sqrt(x_0): its derivatives are infinite at x_0 = 0, where a point
 // Hessian with mu_1 = 0 is still finite (the term has zero weight).
-struct ZeroWeightSqrt {
-  static constexpr int kStates = 2;
-  static constexpr int kControls = 1;
+struct ZeroWeightSqrt : TwoStatesOneControl {
   static PluginMeta Meta() {
     PluginMeta m;
     m.name = "test-zero-weight-sqrt";
@@ -130,14 +133,6 @@ struct ZeroWeightSqrt {
   Vec<S, 2> Dynamics(const S&, const Vec<S, 2>& x, const Vec<S, 1>& u) const {
     using std::sqrt;
     return Vec<S, 2>(x(0) * x(1) * u(0), sqrt(x(0)));
-  }
-  template <class S>
-  S RunningCost(const S&, const Vec<S, 2>&, const Vec<S, 1>& u) const {
-    return u(0) * u(0);
-  }
-  template <class S>
-  S TerminalCost(const S&, const Vec<S, 2>&) const {
-    return S(0.0);
   }
 };
 

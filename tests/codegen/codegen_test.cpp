@@ -88,7 +88,8 @@ double Difference(const Problem& a, const Problem& b, const Point& p,
 }
 
 // Generated against SecondOrder at `points` random points; returns the
-// largest relative difference.
+// largest relative difference. Most points must evaluate (a difference of
+// failed evaluations is 0).
 template <class Model>
 double MaxDifference(const Options& parameters, int points,
                      bool* used_generated) {
@@ -97,11 +98,14 @@ double MaxDifference(const Options& parameters, int points,
   *used_generated = generated.uses_generated_code();
   std::mt19937 rng(7);
   double worst = 0.0;
+  int evaluated = 0;
   for (int k = 0; k < points; ++k) {
     EvalStatus status;
     const Point p = RandomPoint(reference.info(), rng, k);
     worst = std::max(worst, Difference(generated, reference, p, &status));
+    if (status == EvalStatus::kOk) ++evaluated;
   }
+  EXPECT_GE(evaluated, points / 2) << reference.info().name;
   return worst;
 }
 

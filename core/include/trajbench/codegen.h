@@ -176,7 +176,7 @@ inline std::string GeneratePointHessian(const Tape& tape, int nz, int nx,
 
   std::ostringstream fwd;
   std::map<std::string, std::string> calls;  // "std::f(vI)" -> its variable.
-  std::string rev;
+  std::vector<std::string> rev;  // Each node's reverse block, tape order.
   std::set<std::pair<int, int>> entries;  // (j, k), k <= j, some term adds.
   // Forward sweep: values, the partials the reverse sweep reads, and the
   // gradients of nodes on a path to an output.
@@ -344,7 +344,7 @@ inline std::string GeneratePointHessian(const Tape& tape, int nz, int nx,
         }
       }
     }
-    rev = r.str() + rev;
+    rev.push_back(r.str());
   }
 
   std::ostringstream out;
@@ -367,7 +367,7 @@ inline std::string GeneratePointHessian(const Tape& tape, int nz, int nx,
     out << "  b" << o << " += " << weight << ";\n";
   }
   for (auto [j, k] : entries) out << "  double h" << j << "_" << k << " = 0;\n";
-  out << rev;
+  for (auto it = rev.rbegin(); it != rev.rend(); ++it) out << *it;
   out << "  for (int i = 0; i < " << nz * nz << "; ++i) hess[i] = 0;\n";
   for (auto [j, k] : entries) {
     out << "  hess[" << k * nz + j << "] = h" << j << "_" << k << ";\n";

@@ -363,18 +363,14 @@ class OcpProblem final : public Problem {
         [&] {
           if constexpr (HasHessianHooks<Model>()) {
             double z[kNz];
-            for (int j = 0; j < kNz; ++j) {
-              z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-            }
+            PackZ(t, x, u, z);
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
             if constexpr (Generated::kAvailable) {
               if (generated_) {
                 double z[kNz];
-                for (int j = 0; j < kNz; ++j) {
-                  z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-                }
+                PackZ(t, x, u, z);
                 if (Generated::PointHessian(constants_.data(), z, mu, w, nu,
                                             hess) &&
                     AllFinite(hess, kNz * kNz)) {
@@ -453,12 +449,18 @@ class OcpProblem final : public Problem {
     for (int i = 0; i < n; ++i) out[i] = v(i);
   }
 
-  static Vec<AD1, kNz> Seed1(double t, const double* x, const double* u) {
-    Vec<AD1, kNz> z;
+  // z = (x, u, t), kNz entries.
+  static void PackZ(double t, const double* x, const double* u, double* z) {
     for (int j = 0; j < kNz; ++j) {
-      double v = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
-      z(j) = AD1(v, kNz, j);
+      z[j] = j < kNx ? x[j] : (j < kNx + kNu ? u[j - kNx] : t);
     }
+  }
+
+  static Vec<AD1, kNz> Seed1(double t, const double* x, const double* u) {
+    double v[kNz];
+    PackZ(t, x, u, v);
+    Vec<AD1, kNz> z;
+    for (int j = 0; j < kNz; ++j) z(j) = AD1(v[j], kNz, j);
     return z;
   }
 

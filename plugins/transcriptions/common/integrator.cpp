@@ -511,4 +511,6 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   }
 }
 
+#undef TRAJBENCH_FIXED_NQ
+
 }  // namespace trajbench::shooting
