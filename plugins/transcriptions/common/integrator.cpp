@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace trajbench::shooting {
@@ -116,59 +117,75 @@ namespace {
 inline void Axpy(int n, double a, const double* x, double* y) {
   for (int c = 0; c < n; ++c) y[c] += a * x[c];
 }
+// y = a x and y = x, n entries; the state-sized vectors likewise (an Eigen
+// assignment of a run-time-sized vector is an out-of-line call each).
+inline void Scale(int n, double a, const double* x, double* y) {
+  for (int c = 0; c < n; ++c) y[c] = a * x[c];
+}
+// (memcpy, not std::copy: the ranges never overlap, and GCC inlines a
+// memcpy of a fixed size but calls memmove out of line.)
+inline void Copy(int n, const double* x, double* y) {
+  std::memcpy(y, x, sizeof(double) * n);
+}
+inline bool Finite(int n, const double* x) {
+  for (int c = 0; c < n; ++c) {
+    if (!std::isfinite(x[c])) return false;
+  }
+  return true;
+}
 }  // namespace
 
-// The sizes of q for which the sensitivity arithmetic is compiled with a
-// fixed row length (unrolled rows, no loop remainder: the rows are 4 to 10
-// entries, where the run-time loop's setup costs as much as its
-// arithmetic); 0: any other, at run time.
-#define TRAJBENCH_FIXED_NQ(X) X(4) X(5) X(6) X(7) X(8) X(9) X(10)
+// The shapes (nx, nu) for which the integrator is compiled with fixed
+// sizes: those of the built-in problems but the marionette. The vectors
+// and rows are 1 to 10 entries, where a run-time loop's setup, or the
+// library call that the compiler makes of a copy loop, costs as much as
+// the arithmetic; with fixed sizes every loop unrolls. Any other shape
+// runs the same code with run-time sizes (NX = NU = 0).
+#define TRAJBENCH_FIXED_SHAPES(X) \
+  X(1, 1) X(2, 1) X(3, 1) X(3, 2) X(4, 1) X(4, 2) X(6, 3)
 
 EvalStatus SegmentIntegrator::Integrate(double t0, double span, double tau_a,
                                         double tau_b, const double* xa,
                                         const double* ua, const double* ub,
                                         bool derivatives, SegmentOutput* out,
                                         std::string* error) {
-  switch (nq_) {
-#define TRAJBENCH_CASE(n)                                                    \
-  case n:                                                                    \
-    return IntegrateImpl<n>(t0, span, tau_a, tau_b, xa, ua, ub, derivatives, \
-                            out, error);
-    TRAJBENCH_FIXED_NQ(TRAJBENCH_CASE)
-#undef TRAJBENCH_CASE
-    default:
-      return IntegrateImpl<0>(t0, span, tau_a, tau_b, xa, ua, ub, derivatives,
-                              out, error);
+#define TRAJBENCH_CASE(a, b)                                       \
+  if (nx_ == a && nu_ == b) {                                      \
+    return IntegrateImpl<a, b>(t0, span, tau_a, tau_b, xa, ua, ub, \
+                               derivatives, out, error);           \
   }
+  TRAJBENCH_FIXED_SHAPES(TRAJBENCH_CASE)
+#undef TRAJBENCH_CASE
+  return IntegrateImpl<0, 0>(t0, span, tau_a, tau_b, xa, ua, ub, derivatives,
+                             out, error);
 }
 
 EvalStatus SegmentIntegrator::Hessian(const SegmentOutput& forward,
                                       const double* weight, double cost_weight,
                                       Eigen::MatrixXd* hess,
                                       std::string* error) {
-  switch (nq_) {
-#define TRAJBENCH_CASE(n) \
-  case n:                 \
-    return HessianImpl<n>(forward, weight, cost_weight, hess, error);
-    TRAJBENCH_FIXED_NQ(TRAJBENCH_CASE)
-#undef TRAJBENCH_CASE
-    default:
-      return HessianImpl<0>(forward, weight, cost_weight, hess, error);
+#define TRAJBENCH_CASE(a, b)                                             \
+  if (nx_ == a && nu_ == b) {                                            \
+    return HessianImpl<a, b>(forward, weight, cost_weight, hess, error); \
   }
+  TRAJBENCH_FIXED_SHAPES(TRAJBENCH_CASE)
+#undef TRAJBENCH_CASE
+  return HessianImpl<0, 0>(forward, weight, cost_weight, hess, error);
 }
 
-template <int NQ>
+template <int NX, int NU>
 EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
                                             double tau_a, double tau_b,
                                             const double* xa, const double* ua,
                                             const double* ub, bool derivatives,
                                             SegmentOutput* out,
                                             std::string* error) {
+  constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
   const int M = substeps_;
-  const int nx = nx_, nu = nu_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
+  const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
+  const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
   const double dtau = (tau_b - tau_a) / M;
   const double h = dtau * span;
-  const Eigen::Map<const Eigen::VectorXd> Ua(ua, nu), Ub(ub, nu);
   x_ = Eigen::Map<const Eigen::VectorXd>(xa, nx);
   out->cost = 0;
   out->dtau = dtau;
@@ -188,19 +205,25 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
     for (int r = 0; r < nx; ++r) X[r * nq + r] = 1.0;
     out->dcost.setZero();
   }
+  double* x = x_.data();
+  double* xi = xi_.data();
+  double* ui = ui_.data();
+  double* sum_k = sum_k_.data();
   for (int j = 0; j < M; ++j) {
     const double tj = t0 + (tau_a + j * dtau) * span;
     out->times[j] = tj;
-    out->states[j] = x_;
+    Copy(nx, x, out->states[j].data());
     double step_cost = 0;
     StageRecord* rec =
         derivatives ? &out->stages[static_cast<size_t>(j) * stages_] : nullptr;
     for (int i = 0; i < stages_; ++i) {
       const double ti = tj + c_(i) * h;
       const double theta = (j + c_(i)) / M;
-      ui_ = (1 - theta) * Ua + theta * Ub;
-      xi_ = x_;
-      for (int l = 0; l < i; ++l) xi_ += h * a_(i, l) * k_[l];
+      for (int b = 0; b < nu; ++b) ui[b] = (1 - theta) * ua[b] + theta * ub[b];
+      Copy(nx, x, xi);
+      for (int l = 0; l < i; ++l) {
+        if (a_(i, l) != 0.0) Axpy(nx, h * a_(i, l), k_[l].data(), xi);
+      }
       if (implicit_) {
         // Newton on r(k) = k - f(t_i, x + h a k, u_i), from k = f(t_i, x, u_i).
         const double a = a_(i, i);
@@ -239,7 +262,7 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       EvalStatus s =
           F(ti, xi_, ui_, derivatives ? rec[i].jac.data() : nullptr, error);
       if (s != EvalStatus::kOk) return s;
-      if (!implicit_) k_[i] = f_;
+      if (!implicit_) Copy(nx, f_.data(), k_[i].data());
       double l = 0;
       s = problem_.RunningCost(ti, xi_.data(), ui_.data(), &l,
                                derivatives ? rec[i].lgrad.data() : nullptr);
@@ -253,26 +276,26 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       r.t = ti;
       r.theta = theta;
       r.dt_ds = tau_a + (j + c_(i)) * dtau;
-      r.y = xi_;
-      r.u = ui_;
+      Copy(nx, xi, r.y.data());
+      Copy(nu, ui, r.u.data());
       // dy_i/dq = dx_j/dq + h sum_l a_il dk_l/dq + (sum_l a_il k_l) dh/dq,
       // dh/dq = dtau e_S.
       double* zy = r.zy.data();
-      std::copy(X, X + nx * nq, zy);
-      sum_k_.setZero();
+      Copy(nx * nq, X, zy);
+      std::fill(sum_k, sum_k + nx, 0.0);
       for (int l = 0; l < i; ++l) {
         if (a_(i, l) == 0.0) continue;
         Axpy(nx * nq, h * a_(i, l), rec[l].dk.data(), zy);
-        sum_k_ += a_(i, l) * k_[l];
+        if (time_) Axpy(nx, a_(i, l), k_[l].data(), sum_k);
       }
       if (time_) {
-        for (int p = 0; p < nx; ++p) zy[p * nq + iS] += dtau * sum_k_(p);
+        for (int p = 0; p < nx; ++p) zy[p * nq + iS] += dtau * sum_k[p];
       }
       // dk_i/dq = J_y dy_i/dq + J_u du_i/dq + J_t dt_i/dq (without the
       // implicit k_i term).
       const double* J = r.jac.data();
       double* dk = r.dk.data();
-      for (int p = 0; p < nx; ++p) ChainToQ<NQ>(J + p * nz, r, dk + p * nq);
+      for (int p = 0; p < nx; ++p) ChainToQ<NX, NU>(J + p * nz, r, dk + p * nq);
       if (implicit_) {
         // (I - h a J_y) dk = rhs + a J_y k_i dh, then dy += h a dk + a k_i dh.
         const double a = a_(i, i);
@@ -292,32 +315,32 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       }
       // d(h b_i L_i)/dq = h b_i dL_i/dq + b_i L_i dh/dq.
       double* dl = r.dl.data();
-      ChainToQ<NQ>(r.lgrad.data(), r, dl);
+      ChainToQ<NX, NU>(r.lgrad.data(), r, dl);
       Axpy(nq, h * b_(i), dl, dcost);
       if (time_) dcost[iS] += b_(i) * l * dtau;
     }
     out->cost += h * step_cost;
     // x_{j+1} = x_j + h sum b_i k_i.
-    sum_k_.setZero();
-    for (int i = 0; i < stages_; ++i) sum_k_ += b_(i) * k_[i];
-    x_ += h * sum_k_;
+    std::fill(sum_k, sum_k + nx, 0.0);
+    for (int i = 0; i < stages_; ++i) Axpy(nx, b_(i), k_[i].data(), sum_k);
+    Axpy(nx, h, sum_k, x);
     if (derivatives) {
       for (int i = 0; i < stages_; ++i) {
         Axpy(nx * nq, h * b_(i), rec[i].dk.data(), X);
       }
       if (time_) {
-        for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k_(p);
+        for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k[p];
       }
     }
-    if (!x_.allFinite()) {
+    if (!Finite(nx, x)) {
       *error = "the integration diverged (non-finite state) at t = " +
                std::to_string(tj + h);
       return EvalStatus::kEvalError;
     }
   }
   out->times[M] = t0 + tau_b * span;
-  out->states[M] = x_;
-  out->x = x_;
+  Copy(nx, x, out->states[M].data());
+  Copy(nx, x, out->x.data());
   if (derivatives) out->dx = X_;
   out->has_stages = derivatives;
   return EvalStatus::kOk;
@@ -369,14 +392,16 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
 // The forward pass (Integrate with derivatives) stores Z_i = d(y_i, u_i,
 // t_i)/dq, dk_i and dL_i, the same sensitivities as the Jacobian, so the
 // Hessian is the reverse sweep alone.
-template <int NQ>
+template <int NX, int NU>
 EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
                                           const double* weight,
                                           double cost_weight,
                                           Eigen::MatrixXd* hess,
                                           std::string* error) {
+  constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
   const int M = substeps_;
-  const int nx = nx_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
+  const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
+  const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
   if (!forward.has_stages) {
     *error =
         "SegmentIntegrator::Hessian needs the stages of an integration "
@@ -385,20 +410,23 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   }
   const double dtau = forward.dtau;
   const double h = forward.h;
-  const int iS = nx + 2 * nu_;
+  const int iS = nx + 2 * nu;
   hrow_.setZero();
   c_row_.setZero();
   double* c = c_row_.data();
-  xbar_next_ = Eigen::Map<const Eigen::VectorXd>(weight, nx);
+  double* xbar = xbar_.data();
+  double* xbar_next = xbar_next_.data();
+  double* adj_rhs = adj_rhs_.data();
+  Copy(nx, weight, xbar_next);
   for (int j = M - 1; j >= 0; --j) {
     const StageRecord* rec = &forward.stages[static_cast<size_t>(j) * stages_];
-    xbar_ = xbar_next_;
+    Copy(nx, xbar_next, xbar);
     for (int i = 0; i < stages_; ++i) {
-      kbar_[i] = h * b_(i) * xbar_next_;
+      Scale(nx, h * b_(i), xbar_next, kbar_[i].data());
       if (!time_) continue;  // c only feeds row and column S.
       const double* dk = rec[i].dk.data();
       for (int p = 0; p < nx; ++p) {
-        Axpy(nq, b_(i) * xbar_next_(p), dk + p * nq, c);
+        Axpy(nq, b_(i) * xbar_next[p], dk + p * nq, c);
       }
       Axpy(nq, cost_weight * b_(i), rec[i].dl.data(), c);
     }
@@ -406,12 +434,10 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
       const StageRecord& r = rec[i];
       const double lbar = cost_weight * h * b_(i);
       const double* J = r.jac.data();
+      const double* kbar = kbar_[i].data();
       // J_y^T kbar_i + Lbar_i grad_y L_i.
-      for (int b = 0; b < nx; ++b) {
-        double sum = lbar * r.lgrad(b);
-        for (int p = 0; p < nx; ++p) sum += J[p * nz + b] * kbar_[i](p);
-        adj_rhs_(b) = sum;
-      }
+      Scale(nx, lbar, r.lgrad.data(), adj_rhs);
+      for (int p = 0; p < nx; ++p) Axpy(nx, kbar[p], J + p * nz, adj_rhs);
       if (implicit_) {
         const double a = a_(i, i);
         // Factor M^T itself: Eigen's transposed LU solve permutes in place,
@@ -425,16 +451,16 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
           Axpy(nq, a * stage_bar_(p), r.dk.data() + p * nq, c);
         }
       } else {
-        stage_bar_ = adj_rhs_;
+        Copy(nx, adj_rhs, stage_bar_.data());
         for (int l = 0; l < i; ++l) {
           if (a_(i, l) == 0.0) continue;
-          kbar_[l] += h * a_(i, l) * stage_bar_;
+          Axpy(nx, h * a_(i, l), adj_rhs, kbar_[l].data());
           for (int p = 0; p < nx && time_; ++p) {
-            Axpy(nq, a_(i, l) * stage_bar_(p), rec[l].dk.data() + p * nq, c);
+            Axpy(nq, a_(i, l) * adj_rhs[p], rec[l].dk.data() + p * nq, c);
           }
         }
       }
-      xbar_ += stage_bar_;
+      Axpy(nx, 1.0, stage_bar_.data(), xbar);
       EvalStatus s =
           problem_.PointHessian(r.t, r.y.data(), r.u.data(), kbar_[i].data(),
                                 lbar, nullptr, point_hess_.data());
@@ -442,9 +468,9 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
         *error = problem_.last_error();
         return s;
       }
-      AddStageHessian<NQ>(r, point_hess_.data(), hrow_.data());
+      AddStageHessian<NX, NU>(r, point_hess_.data(), hrow_.data());
     }
-    xbar_next_ = xbar_;
+    Copy(nx, xbar, xbar_next);
   }
   // dh = dtau e_S: the bilinear terms fill row and column S.
   hess->resize(nq, nq);
@@ -456,28 +482,50 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   return EvalStatus::kOk;
 }
 
-template <int NQ>
+template <int NX, int NU>
 void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
                                  double* out) const {
-  // With a fixed NQ the rows run over S too: its entries are zero without
-  // time derivatives, and the row stays unrolled.
-  const int nx = nx_, nu = nu_, nq = NQ > 0 ? NQ : nq_;
-  const int nqa = NQ > 0 ? NQ : nqa_;
-  std::fill(out, out + nq, 0.0);
-  for (int b = 0; b < nx; ++b) {
-    if (g[b] != 0.0) Axpy(nqa, g[b], r.zy.data() + b * nq, out);
+  constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
+  const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
+  const double* zy = r.zy.data();
+  if constexpr (NQ > 0) {
+    // With fixed sizes the row is summed in registers, and written once
+    // (out may alias zy as far as the compiler knows, so summing into out
+    // stores and reloads it after every term: 5 % of the forward pass).
+    // It runs over S too: the S entries are zero without time derivatives,
+    // and the row stays unrolled.
+    double acc[NQ] = {};
+    for (int b = 0; b < nx; ++b) {
+      const double gb = g[b];
+      if (gb == 0.0) continue;
+      for (int c = 0; c < NQ; ++c) acc[c] += gb * zy[b * NQ + c];
+    }
+    for (int b = 0; b < nu; ++b) {
+      acc[nx + b] += (1 - r.theta) * g[nx + b];
+      acc[nx + nu + b] += r.theta * g[nx + b];
+    }
+    if (time_) acc[nx + 2 * nu] += r.dt_ds * g[nx + nu];
+    Copy(NQ, acc, out);
+  } else {
+    const int nq = nq_;
+    std::fill(out, out + nq, 0.0);
+    for (int b = 0; b < nx; ++b) {
+      if (g[b] != 0.0) Axpy(nqa_, g[b], zy + b * nq, out);
+    }
+    for (int b = 0; b < nu; ++b) {
+      out[nx + b] += (1 - r.theta) * g[nx + b];
+      out[nx + nu + b] += r.theta * g[nx + b];
+    }
+    if (time_) out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
   }
-  for (int b = 0; b < nu; ++b) {
-    out[nx + b] += (1 - r.theta) * g[nx + b];
-    out[nx + nu + b] += r.theta * g[nx + b];
-  }
-  if (time_) out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
 }
 
-template <int NQ>
+template <int NX, int NU>
 void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
                                         double* hrow) {
-  const int nx = nx_, nu = nu_, nz = nz_, nq = NQ > 0 ? NQ : nq_;
+  constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
+  const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
+  const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
   const int nqa = NQ > 0 ? NQ : nqa_;
   const int iS = nx + 2 * nu;
   const double* zy = r.zy.data();
@@ -489,7 +537,7 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   for (int a = 0; a < nz; ++a) {
     const double* pa = p + a * nz;
     live_[a] = std::any_of(pa, pa + nz, [](double v) { return v != 0.0; });
-    if (live_[a]) ChainToQ<NQ>(pa, r, W + a * nq);
+    if (live_[a]) ChainToQ<NX, NU>(pa, r, W + a * nq);
   }
   // H += Z^T W, row by row of H: row a of Z^T W is sum_b Z(b, a) W(b, :).
   for (int b = 0; b < nx; ++b) {
@@ -511,6 +559,6 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   }
 }
 
-#undef TRAJBENCH_FIXED_NQ
+#undef TRAJBENCH_FIXED_SHAPES
 
 }  // namespace trajbench::shooting

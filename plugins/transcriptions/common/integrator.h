@@ -119,14 +119,14 @@ class SegmentIntegrator {
                      std::string* error);
 
  private:
-  // Integrate and Hessian for nq == NQ (NQ > 0: a size compiled with
-  // fixed rows) or any nq (NQ == 0).
-  template <int NQ>
+  // Integrate and Hessian for nx == NX and nu == NU (NX > 0: a shape
+  // compiled with fixed sizes) or any shape (NX == NU == 0).
+  template <int NX, int NU>
   EvalStatus IntegrateImpl(double t0, double span, double tau_a, double tau_b,
                            const double* xa, const double* ua, const double* ub,
                            bool derivatives, SegmentOutput* out,
                            std::string* error);
-  template <int NQ>
+  template <int NX, int NU>
   EvalStatus HessianImpl(const SegmentOutput& forward, const double* weight,
                          double cost_weight, Eigen::MatrixXd* hess,
                          std::string* error);
@@ -135,12 +135,12 @@ class SegmentIntegrator {
   // out (nq) = g^T d(y, u, t)/dq for a row g (nz) over the stage point of
   // r: dy/dq is a matrix, du/dq = [0, (1 - theta) I, theta I, 0] and
   // dt/dq = dt_ds e_S^T.
-  template <int NQ>
+  template <int NX, int NU>
   void ChainToQ(const double* g, const StageRecord& r, double* out) const;
   // H += Z^T P Z for the stage r, Z = d(y, u, t)/dq, P its point Hessian
   // (nz x nz), H row-major: the u and t rows of Z are a scaled identity
   // and one entry, so only dy/dq enters as a matrix product.
-  template <int NQ>
+  template <int NX, int NU>
   void AddStageHessian(const StageRecord& r, const double* p, double* hrow);
 
   const Problem& problem_;
