@@ -1,11 +1,16 @@
 #include "integrator.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
 namespace trajbench::shooting {
+namespace {
+// The most stages of the methods below (RK4).
+constexpr int kMaxStages = 4;
+}  // namespace
 
 Method ParseMethod(const std::string& name) {
   if (name == "euler-forward") return Method::kEulerForward;
@@ -58,6 +63,7 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
       break;
   }
   stages_ = static_cast<int>(b_.size());
+  assert(stages_ <= kMaxStages);
   implicit_ = a_(0, 0) != 0.0;  // One-stage implicit methods only.
   f_.resize(nx_);
   x_.resize(nx_);
@@ -83,6 +89,38 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   live_.assign(nz_, 0);
   hrow_.resize(nq_, nq_);
   c_row_.resize(nq_);
+  const int sens = nx_ * nq_ + nq_;  // dk and dl.
+  stride_ = 3 + nx_ + nu_ + nz_ + nx_ * nz_ + nx_ * nq_ + (time_ ? sens : 0);
+  if (!time_) stage_dk_.assign(static_cast<size_t>(stages_) * sens, 0.0);
+}
+
+StageView<double> SegmentIntegrator::WritableStage(double* data, int s) {
+  StageView<double> r;
+  r.scalars = data + static_cast<size_t>(s) * stride_;
+  r.y = r.scalars + 3;
+  r.u = r.y + nx_;
+  r.lgrad = r.u + nu_;
+  r.jac = r.lgrad + nz_;
+  r.zy = r.jac + nx_ * nz_;
+  r.dk = time_ ? r.zy + nx_ * nq_
+               : stage_dk_.data() + (s % stages_) * (nx_ * nq_ + nq_);
+  r.dl = r.dk + nx_ * nq_;
+  return r;
+}
+
+StageRecord SegmentIntegrator::StoredStage(const double* data, int s) const {
+  StageRecord r;
+  r.scalars = data + static_cast<size_t>(s) * stride_;
+  r.y = r.scalars + 3;
+  r.u = r.y + nx_;
+  r.lgrad = r.u + nu_;
+  r.jac = r.lgrad + nz_;
+  r.zy = r.jac + nx_ * nz_;
+  if (time_) {
+    r.dk = r.zy + nx_ * nq_;
+    r.dl = r.dk + nx_ * nq_;
+  }
+  return r;
 }
 
 void SegmentIntegrator::Prepare(SegmentOutput* out) const {
@@ -91,15 +129,8 @@ void SegmentIntegrator::Prepare(SegmentOutput* out) const {
   out->dcost = Eigen::RowVectorXd::Zero(nq_);
   out->times.assign(substeps_ + 1, 0.0);
   out->states.assign(substeps_ + 1, Eigen::VectorXd::Zero(nx_));
-  StageRecord r;
-  r.y = Eigen::VectorXd::Zero(nx_);
-  r.u = Eigen::VectorXd::Zero(nu_);
-  r.lgrad = Eigen::VectorXd::Zero(nz_);
-  r.jac = RowMatrix::Zero(nx_, nz_);
-  r.zy = RowMatrix::Zero(nx_, nq_);
-  r.dk = RowMatrix::Zero(nx_, nq_);
-  r.dl = Eigen::RowVectorXd::Zero(nq_);
-  out->stages.assign(static_cast<size_t>(substeps_) * stages_, r);
+  out->stage_data.assign(static_cast<size_t>(substeps_) * stages_ * stride_,
+                         0.0);
 }
 
 EvalStatus SegmentIntegrator::F(double t, const Eigen::VectorXd& x,
@@ -194,7 +225,8 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   // Sized on the first call, then only overwritten: no allocation per
   // evaluation (an Eigen vector copied into a vector would allocate).
   if (out->times.size() != static_cast<size_t>(M) + 1 ||
-      (derivatives && out->stages.size() != static_cast<size_t>(M) * stages_)) {
+      (derivatives &&
+       out->stage_data.size() != static_cast<size_t>(M) * stages_ * stride_)) {
     Prepare(out);
   }
   const int iS = nx + 2 * nu;  // Column of S in q.
@@ -214,8 +246,11 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
     out->times[j] = tj;
     Copy(nx, x, out->states[j].data());
     double step_cost = 0;
-    StageRecord* rec =
-        derivatives ? &out->stages[static_cast<size_t>(j) * stages_] : nullptr;
+    // This substep's stages (for the Jacobians below: only when derivatives).
+    StageView<double> rec[kMaxStages];
+    for (int i = 0; i < stages_ && derivatives; ++i) {
+      rec[i] = WritableStage(out->stage_data.data(), j * stages_ + i);
+    }
     for (int i = 0; i < stages_; ++i) {
       const double ti = tj + c_(i) * h;
       const double theta = (j + c_(i)) / M;
@@ -259,33 +294,34 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
         xi_ += h * a * k_[i];
       }
       // f, its Jacobian and L at the stage (into the stage's record).
-      EvalStatus s =
-          F(ti, xi_, ui_, derivatives ? rec[i].jac.data() : nullptr, error);
+      EvalStatus s = F(ti, xi_, ui_, derivatives ? rec[i].jac : nullptr, error);
       if (s != EvalStatus::kOk) return s;
       if (!implicit_) Copy(nx, f_.data(), k_[i].data());
       double l = 0;
       s = problem_.RunningCost(ti, xi_.data(), ui_.data(), &l,
-                               derivatives ? rec[i].lgrad.data() : nullptr);
+                               derivatives ? rec[i].lgrad : nullptr);
       if (s != EvalStatus::kOk) {
         *error = problem_.last_error();
         return s;
       }
       step_cost += b_(i) * l;
       if (!derivatives) continue;
-      StageRecord& r = rec[i];
-      r.t = ti;
-      r.theta = theta;
-      r.dt_ds = tau_a + (j + c_(i)) * dtau;
-      Copy(nx, xi, r.y.data());
-      Copy(nu, ui, r.u.data());
+      const StageView<double>& r = rec[i];
+      r.scalars[0] = ti;
+      r.scalars[1] = theta;
+      r.scalars[2] = tau_a + (j + c_(i)) * dtau;
+      Copy(nx, xi, r.y);
+      Copy(nu, ui, r.u);
+      const StageRecord view =
+          StoredStage(out->stage_data.data(), j * stages_ + i);
       // dy_i/dq = dx_j/dq + h sum_l a_il dk_l/dq + (sum_l a_il k_l) dh/dq,
       // dh/dq = dtau e_S.
-      double* zy = r.zy.data();
+      double* zy = r.zy;
       Copy(nx * nq, X, zy);
       std::fill(sum_k, sum_k + nx, 0.0);
       for (int l = 0; l < i; ++l) {
         if (a_(i, l) == 0.0) continue;
-        Axpy(nx * nq, h * a_(i, l), rec[l].dk.data(), zy);
+        Axpy(nx * nq, h * a_(i, l), rec[l].dk, zy);
         if (time_) Axpy(nx, a_(i, l), k_[l].data(), sum_k);
       }
       if (time_) {
@@ -293,29 +329,32 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       }
       // dk_i/dq = J_y dy_i/dq + J_u du_i/dq + J_t dt_i/dq (without the
       // implicit k_i term).
-      const double* J = r.jac.data();
-      double* dk = r.dk.data();
-      for (int p = 0; p < nx; ++p) ChainToQ<NX, NU>(J + p * nz, r, dk + p * nq);
+      const double* J = r.jac;
+      double* dk = r.dk;
+      for (int p = 0; p < nx; ++p) {
+        ChainToQ<NX, NU>(J + p * nz, view, dk + p * nq);
+      }
       if (implicit_) {
         // (I - h a J_y) dk = rhs + a J_y k_i dh, then dy += h a dk + a k_i dh.
         const double a = a_(i, i);
-        const auto jy = r.jac.leftCols(nx);
-        rhs_ = r.dk;
+        const auto jy = Eigen::Map<const RowMatrix>(J, nx, nz).leftCols(nx);
+        Eigen::Map<RowMatrix> dk_map(dk, nx, nq);
+        rhs_ = dk_map;
         newton_rhs_.noalias() = jy * k_[i];
         if (time_) rhs_.col(iS) += a * dtau * newton_rhs_;
         newton_m_ = -h * a * jy;
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
         dk_solved_ = lu_.solve(rhs_);
-        r.dk = dk_solved_;
+        dk_map = dk_solved_;
         Axpy(nx * nq, h * a, dk, zy);
         if (time_) {
           for (int p = 0; p < nx; ++p) zy[p * nq + iS] += a * dtau * k_[i](p);
         }
       }
       // d(h b_i L_i)/dq = h b_i dL_i/dq + b_i L_i dh/dq.
-      double* dl = r.dl.data();
-      ChainToQ<NX, NU>(r.lgrad.data(), r, dl);
+      double* dl = r.dl;
+      ChainToQ<NX, NU>(r.lgrad, view, dl);
       Axpy(nq, h * b_(i), dl, dcost);
       if (time_) dcost[iS] += b_(i) * l * dtau;
     }
@@ -326,7 +365,7 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
     Axpy(nx, h, sum_k, x);
     if (derivatives) {
       for (int i = 0; i < stages_; ++i) {
-        Axpy(nx * nq, h * b_(i), rec[i].dk.data(), X);
+        Axpy(nx * nq, h * b_(i), rec[i].dk, X);
       }
       if (time_) {
         for (int p = 0; p < nx; ++p) X[p * nq + iS] += dtau * sum_k[p];
@@ -419,36 +458,41 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   double* adj_rhs = adj_rhs_.data();
   Copy(nx, weight, xbar_next);
   for (int j = M - 1; j >= 0; --j) {
-    const StageRecord* rec = &forward.stages[static_cast<size_t>(j) * stages_];
+    StageRecord rec[kMaxStages];
+    for (int i = 0; i < stages_; ++i) {
+      rec[i] = StoredStage(forward.stage_data.data(), j * stages_ + i);
+    }
     Copy(nx, xbar_next, xbar);
     for (int i = 0; i < stages_; ++i) {
       Scale(nx, h * b_(i), xbar_next, kbar_[i].data());
       if (!time_) continue;  // c only feeds row and column S.
-      const double* dk = rec[i].dk.data();
+      const double* dk = rec[i].dk;
       for (int p = 0; p < nx; ++p) {
         Axpy(nq, b_(i) * xbar_next[p], dk + p * nq, c);
       }
-      Axpy(nq, cost_weight * b_(i), rec[i].dl.data(), c);
+      Axpy(nq, cost_weight * b_(i), rec[i].dl, c);
     }
     for (int i = stages_ - 1; i >= 0; --i) {
       const StageRecord& r = rec[i];
       const double lbar = cost_weight * h * b_(i);
-      const double* J = r.jac.data();
+      const double* J = r.jac;
       const double* kbar = kbar_[i].data();
       // J_y^T kbar_i + Lbar_i grad_y L_i.
-      Scale(nx, lbar, r.lgrad.data(), adj_rhs);
+      Scale(nx, lbar, r.lgrad, adj_rhs);
       for (int p = 0; p < nx; ++p) Axpy(nx, kbar[p], J + p * nz, adj_rhs);
       if (implicit_) {
         const double a = a_(i, i);
         // Factor M^T itself: Eigen's transposed LU solve permutes in place,
         // which allocates.
-        newton_m_ = -h * a * r.jac.leftCols(nx).transpose();
+        newton_m_ =
+            -h * a *
+            Eigen::Map<const RowMatrix>(J, nx, nz).leftCols(nx).transpose();
         newton_m_.diagonal().array() += 1.0;
         lu_.compute(newton_m_);
         stage_bar_ = lu_.solve(adj_rhs_);
         kbar_[i] += h * a * stage_bar_;
         for (int p = 0; p < nx && time_; ++p) {
-          Axpy(nq, a * stage_bar_(p), r.dk.data() + p * nq, c);
+          Axpy(nq, a * stage_bar_(p), r.dk + p * nq, c);
         }
       } else {
         Copy(nx, adj_rhs, stage_bar_.data());
@@ -456,14 +500,13 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
           if (a_(i, l) == 0.0) continue;
           Axpy(nx, h * a_(i, l), adj_rhs, kbar_[l].data());
           for (int p = 0; p < nx && time_; ++p) {
-            Axpy(nq, a_(i, l) * adj_rhs[p], rec[l].dk.data() + p * nq, c);
+            Axpy(nq, a_(i, l) * adj_rhs[p], rec[l].dk + p * nq, c);
           }
         }
       }
       Axpy(nx, 1.0, stage_bar_.data(), xbar);
-      EvalStatus s =
-          problem_.PointHessian(r.t, r.y.data(), r.u.data(), kbar_[i].data(),
-                                lbar, nullptr, point_hess_.data());
+      EvalStatus s = problem_.PointHessian(r.t(), r.y, r.u, kbar_[i].data(),
+                                           lbar, nullptr, point_hess_.data());
       if (s != EvalStatus::kOk) {
         *error = problem_.last_error();
         return s;
@@ -487,7 +530,7 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
                                  double* out) const {
   constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
   const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
-  const double* zy = r.zy.data();
+  const double* zy = r.zy;
   if constexpr (NQ > 0) {
     // With fixed sizes the row is summed in registers, and written once
     // (out may alias zy as far as the compiler knows, so summing into out
@@ -501,10 +544,10 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
       for (int c = 0; c < NQ; ++c) acc[c] += gb * zy[b * NQ + c];
     }
     for (int b = 0; b < nu; ++b) {
-      acc[nx + b] += (1 - r.theta) * g[nx + b];
-      acc[nx + nu + b] += r.theta * g[nx + b];
+      acc[nx + b] += (1 - r.theta()) * g[nx + b];
+      acc[nx + nu + b] += r.theta() * g[nx + b];
     }
-    if (time_) acc[nx + 2 * nu] += r.dt_ds * g[nx + nu];
+    if (time_) acc[nx + 2 * nu] += r.dt_ds() * g[nx + nu];
     Copy(NQ, acc, out);
   } else {
     const int nq = nq_;
@@ -513,10 +556,10 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
       if (g[b] != 0.0) Axpy(nqa_, g[b], zy + b * nq, out);
     }
     for (int b = 0; b < nu; ++b) {
-      out[nx + b] += (1 - r.theta) * g[nx + b];
-      out[nx + nu + b] += r.theta * g[nx + b];
+      out[nx + b] += (1 - r.theta()) * g[nx + b];
+      out[nx + nu + b] += r.theta() * g[nx + b];
     }
-    if (time_) out[nx + 2 * nu] += r.dt_ds * g[nx + nu];
+    if (time_) out[nx + 2 * nu] += r.dt_ds() * g[nx + nu];
   }
 }
 
@@ -528,7 +571,7 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
   const int nqa = NQ > 0 ? NQ : nqa_;
   const int iS = nx + 2 * nu;
-  const double* zy = r.zy.data();
+  const double* zy = r.zy;
   // W = P Z (nz x nq, row-major). P is symmetric, so its row a is
   // p[a nz ...] (column-major storage read by rows). Rows of P that are
   // zero (inputs that enter the stage linearly: most of them, in
@@ -551,11 +594,11 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
   for (int b = 0; b < nu; ++b) {
     if (!live_[nx + b]) continue;
     const double* wb = W + (nx + b) * nq;
-    Axpy(nqa, 1 - r.theta, wb, hrow + (nx + b) * nq);
-    Axpy(nqa, r.theta, wb, hrow + (nx + nu + b) * nq);
+    Axpy(nqa, 1 - r.theta(), wb, hrow + (nx + b) * nq);
+    Axpy(nqa, r.theta(), wb, hrow + (nx + nu + b) * nq);
   }
   if (time_ && live_[nx + nu]) {
-    Axpy(nq, r.dt_ds, W + (nx + nu) * nq, hrow + iS * nq);
+    Axpy(nq, r.dt_ds(), W + (nx + nu) * nq, hrow + iS * nq);
   }
 }
 

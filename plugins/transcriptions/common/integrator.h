@@ -59,14 +59,31 @@ using RowMatrix =
 // stored as dy/dq only: u = (1 - theta) u_a + theta u_b and
 // t = t_0 + (tau_a + (j + c_i) dtau) S are linear in q, with the constant
 // derivatives theta and dt_ds.
-struct StageRecord {
-  double t = 0.0, theta = 0.0, dt_ds = 0.0;
-  Eigen::VectorXd y, u;   // nx, nu.
-  Eigen::VectorXd lgrad;  // dL/dz, nz = nx + nu + 1.
-  RowMatrix jac;          // df/dz, nx x nz.
-  RowMatrix zy, dk;       // dy/dq and dk/dq, nx x nq.
-  Eigen::RowVectorXd dl;  // dL/dq, nq.
+//
+// A view: the entries live in SegmentOutput::stage_data, every stage's
+// block after the other's (SegmentIntegrator's layout), so that the
+// sweep reads one contiguous array in order (no allocation headers
+// between small blocks, and the prefetcher follows it after the solver's
+// factorization has evicted it). dk and dl are stored only with time
+// derivatives, the only case in which the sweep reads them; otherwise
+// they point into the integrator's workspace for the current substep
+// (null in a view of stored stages). T is double, or const double for a
+// view that only reads.
+template <class T>
+struct StageView {
+  T* scalars = nullptr;  // t, theta, dt_ds.
+  T* y = nullptr;        // nx.
+  T* u = nullptr;        // nu.
+  T* lgrad = nullptr;    // dL/dz, nz = nx + nu + 1.
+  T* jac = nullptr;      // df/dz, nx x nz, row-major.
+  T* zy = nullptr;       // dy/dq, nx x nq, row-major.
+  T* dk = nullptr;       // dk/dq, nx x nq, row-major.
+  T* dl = nullptr;       // dL/dq, nq.
+  double t() const { return scalars[0]; }
+  double theta() const { return scalars[1]; }
+  double dt_ds() const { return scalars[2]; }
 };
+using StageRecord = StageView<const double>;
 
 struct SegmentOutput {
   Eigen::VectorXd x;  // x(t_b), nx.
@@ -82,7 +99,7 @@ struct SegmentOutput {
   // and every stage of every substep (substep j, stage i at j s + i), for
   // SegmentIntegrator::Hessian.
   double dtau = 0.0, h = 0.0;
-  std::vector<StageRecord> stages;
+  std::vector<double> stage_data;  // See StageView.
   bool has_stages = false;  // The last integration kept them (succeeded).
 };
 
@@ -143,10 +160,17 @@ class SegmentIntegrator {
   template <int NX, int NU>
   void AddStageHessian(const StageRecord& r, const double* p, double* hrow);
 
+  // Stage s (substep s / stages_, stage s % stages_) of the blocks at
+  // data; writable (with dk and dl in the workspace when they are not
+  // stored) or read-only.
+  StageView<double> WritableStage(double* data, int s);
+  StageRecord StoredStage(const double* data, int s) const;
+
   const Problem& problem_;
   int nx_, nu_, nz_, nq_, substeps_, stages_;
-  bool time_;  // time_derivatives.
-  int nqa_;    // The columns of q computed: nq_, or nq_ - 1 without S.
+  int stride_;  // Doubles per stage in SegmentOutput::stage_data.
+  bool time_;   // time_derivatives.
+  int nqa_;     // The columns of q computed: nq_, or nq_ - 1 without S.
   double newton_tol_;
   int newton_max_;
   bool implicit_;
@@ -157,6 +181,7 @@ class SegmentIntegrator {
   RowMatrix jac_;
   std::vector<Eigen::VectorXd> k_;
   RowMatrix X_;
+  std::vector<double> stage_dk_;  // dk, dl of one substep, unless stored.
   Eigen::MatrixXd rhs_, dk_solved_, newton_m_;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
   Eigen::VectorXd newton_step_, newton_rhs_;
