@@ -358,6 +358,18 @@ class OcpProblem final : public Problem {
   EvalStatus PointHessian(double t, const double* x, const double* u,
                           const double* mu, double w, const double* nu,
                           double* hess) const noexcept override {
+    if constexpr (!HasHessianHooks<Model>() && Generated::kAvailable) {
+      // Plain arithmetic on doubles, which cannot throw: outside Guard,
+      // whose second look at the output would repeat the check below.
+      if (generated_) {
+        double z[kNz];
+        PackZ(t, x, u, z);
+        if (Generated::PointHessian(constants_.data(), z, mu, w, nu, hess) &&
+            AllFinite(hess, kNz * kNz)) {
+          return EvalStatus::kOk;
+        }
+      }
+    }
     return Guard(
         "point Hessian", t,
         [&] {
@@ -367,20 +379,9 @@ class OcpProblem final : public Problem {
             HessianTerms<kNz> h(z, hess);
             model_.PointHessian(h, mu, w, nu);
           } else {
-            if constexpr (Generated::kAvailable) {
-              if (generated_) {
-                double z[kNz];
-                PackZ(t, x, u, z);
-                if (Generated::PointHessian(constants_.data(), z, mu, w, nu,
-                                            hess) &&
-                    AllFinite(hess, kNz * kNz)) {
-                  return;
-                }
-              }
-            }
             // The inputs found at construction, unless this point takes a
             // branch that reaches others: then every input (exact for any
-            // model).
+            // model). Also where the generated code does not apply.
             if (!CompressedHessian<SmallestSize(1)>(active_, position_, t, x, u,
                                                     mu, w, nu, hess)) {
               CompressedHessian<kNz>(every_, every_, t, x, u, mu, w, nu, hess);

@@ -217,7 +217,6 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
   const double dtau = (tau_b - tau_a) / M;
   const double h = dtau * span;
-  x_ = Eigen::Map<const Eigen::VectorXd>(xa, nx);
   out->cost = 0;
   out->dtau = dtau;
   out->h = h;
@@ -233,11 +232,12 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   double* X = X_.data();       // dx_j/dq, row-major nx x nq.
   double* dcost = out->dcost.data();
   if (derivatives) {
-    X_.setZero();
+    std::fill(X, X + nx * nq, 0.0);
     for (int r = 0; r < nx; ++r) X[r * nq + r] = 1.0;
-    out->dcost.setZero();
+    std::fill(dcost, dcost + nq, 0.0);
   }
   double* x = x_.data();
+  Copy(nx, xa, x);
   double* xi = xi_.data();
   double* ui = ui_.data();
   double* sum_k = sum_k_.data();
@@ -380,7 +380,13 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   out->times[M] = t0 + tau_b * span;
   Copy(nx, x, out->states[M].data());
   Copy(nx, x, out->x.data());
-  if (derivatives) out->dx = X_;
+  if (derivatives) {
+    // Column-major out of row-major X.
+    double* dx = out->dx.data();
+    for (int p = 0; p < nx; ++p) {
+      for (int a = 0; a < nq; ++a) dx[a * nx + p] = X[p * nq + a];
+    }
+  }
   out->has_stages = derivatives;
   return EvalStatus::kOk;
 }
@@ -450,9 +456,10 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   const double dtau = forward.dtau;
   const double h = forward.h;
   const int iS = nx + 2 * nu;
-  hrow_.setZero();
-  c_row_.setZero();
+  double* hrow = hrow_.data();
   double* c = c_row_.data();
+  std::fill(hrow, hrow + nq * nq, 0.0);
+  std::fill(c, c + nq, 0.0);
   double* xbar = xbar_.data();
   double* xbar_next = xbar_next_.data();
   double* adj_rhs = adj_rhs_.data();
@@ -511,16 +518,21 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
         *error = problem_.last_error();
         return s;
       }
-      AddStageHessian<NX, NU>(r, point_hess_.data(), hrow_.data());
+      AddStageHessian<NX, NU>(r, point_hess_.data(), hrow);
     }
     Copy(nx, xbar, xbar_next);
   }
   // dh = dtau e_S: the bilinear terms fill row and column S.
-  hess->resize(nq, nq);
-  *hess = hrow_;
+  hess->resize(nq, nq);      // Allocates only the first time.
+  double* H = hess->data();  // Column-major, out of row-major hrow.
+  for (int a = 0; a < nq; ++a) {
+    for (int b = 0; b < nq; ++b) H[b * nq + a] = hrow[a * nq + b];
+  }
   if (time_) {
-    hess->row(iS) += dtau * c_row_;
-    hess->col(iS) += dtau * c_row_.transpose();
+    for (int b = 0; b < nq; ++b) {
+      H[b * nq + iS] += dtau * c[b];
+      H[iS * nq + b] += dtau * c[b];
+    }
   }
   return EvalStatus::kOk;
 }
