@@ -116,10 +116,8 @@ StageRecord SegmentIntegrator::StoredStage(const double* data, int s) const {
   r.lgrad = r.u + nu_;
   r.jac = r.lgrad + nz_;
   r.zy = r.jac + nx_ * nz_;
-  if (time_) {
-    r.dk = r.zy + nx_ * nq_;
-    r.dl = r.dk + nx_ * nq_;
-  }
+  r.dk = time_ ? r.zy + nx_ * nq_ : nullptr;
+  r.dl = time_ ? r.dk + nx_ * nq_ : nullptr;
   return r;
 }
 
@@ -524,9 +522,10 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   }
   // dh = dtau e_S: the bilinear terms fill row and column S.
   hess->resize(nq, nq);      // Allocates only the first time.
-  double* H = hess->data();  // Column-major, out of row-major hrow.
+  double* H = hess->data();  // Column-major, out of hrow's lower triangle.
   for (int a = 0; a < nq; ++a) {
-    for (int b = 0; b < nq; ++b) H[b * nq + a] = hrow[a * nq + b];
+    for (int b = 0; b <= a; ++b)
+      H[b * nq + a] = H[a * nq + b] = hrow[a * nq + b];
   }
   if (time_) {
     for (int b = 0; b < nq; ++b) {
@@ -594,23 +593,25 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
     live_[a] = std::any_of(pa, pa + nz, [](double v) { return v != 0.0; });
     if (live_[a]) ChainToQ<NX, NU>(pa, r, W + a * nq);
   }
-  // H += Z^T W, row by row of H: row a of Z^T W is sum_b Z(b, a) W(b, :).
+  // H += Z^T W, row by row of H and its lower triangle only (Z^T P Z is
+  // symmetric; HessianImpl mirrors it): row a of Z^T W is
+  // sum_b Z(b, a) W(b, :), of which entries 0 .. a.
   for (int b = 0; b < nx; ++b) {
     if (!live_[b]) continue;
     const double* zb = zy + b * nq;
     const double* wb = W + b * nq;
-    for (int a = 0; a < nq; ++a) {
-      if (zb[a] != 0.0) Axpy(nqa, zb[a], wb, hrow + a * nq);
+    for (int a = 0; a < nqa; ++a) {
+      if (zb[a] != 0.0) Axpy(a + 1, zb[a], wb, hrow + a * nq);
     }
   }
   for (int b = 0; b < nu; ++b) {
     if (!live_[nx + b]) continue;
     const double* wb = W + (nx + b) * nq;
-    Axpy(nqa, 1 - r.theta(), wb, hrow + (nx + b) * nq);
-    Axpy(nqa, r.theta(), wb, hrow + (nx + nu + b) * nq);
+    Axpy(nx + b + 1, 1 - r.theta(), wb, hrow + (nx + b) * nq);
+    Axpy(nx + nu + b + 1, r.theta(), wb, hrow + (nx + nu + b) * nq);
   }
   if (time_ && live_[nx + nu]) {
-    Axpy(nq, r.dt_ds(), W + (nx + nu) * nq, hrow + iS * nq);
+    Axpy(iS + 1, r.dt_ds(), W + (nx + nu) * nq, hrow + iS * nq);
   }
 }
 

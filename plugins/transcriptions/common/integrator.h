@@ -68,17 +68,18 @@ using RowMatrix =
 // derivatives, the only case in which the sweep reads them; otherwise
 // they point into the integrator's workspace for the current substep
 // (null in a view of stored stages). T is double, or const double for a
-// view that only reads.
+// view that only reads. No default values: arrays of views are built per
+// substep, and zeroing them first cost 3 % of the Hessian.
 template <class T>
 struct StageView {
-  T* scalars = nullptr;  // t, theta, dt_ds.
-  T* y = nullptr;        // nx.
-  T* u = nullptr;        // nu.
-  T* lgrad = nullptr;    // dL/dz, nz = nx + nu + 1.
-  T* jac = nullptr;      // df/dz, nx x nz, row-major.
-  T* zy = nullptr;       // dy/dq, nx x nq, row-major.
-  T* dk = nullptr;       // dk/dq, nx x nq, row-major.
-  T* dl = nullptr;       // dL/dq, nq.
+  T* scalars;  // t, theta, dt_ds.
+  T* y;        // nx.
+  T* u;        // nu.
+  T* lgrad;    // dL/dz, nz = nx + nu + 1.
+  T* jac;      // df/dz, nx x nz, row-major.
+  T* zy;       // dy/dq, nx x nq, row-major.
+  T* dk;       // dk/dq, nx x nq, row-major.
+  T* dl;       // dL/dq, nq.
   double t() const { return scalars[0]; }
   double theta() const { return scalars[1]; }
   double dt_ds() const { return scalars[2]; }
@@ -155,8 +156,9 @@ class SegmentIntegrator {
   template <int NX, int NU>
   void ChainToQ(const double* g, const StageRecord& r, double* out) const;
   // H += Z^T P Z for the stage r, Z = d(y, u, t)/dq, P its point Hessian
-  // (nz x nz), H row-major: the u and t rows of Z are a scaled identity
-  // and one entry, so only dy/dq enters as a matrix product.
+  // (nz x nz), H row-major and its lower triangle only: the u and t rows
+  // of Z are a scaled identity and one entry, so only dy/dq enters as a
+  // matrix product.
   template <int NX, int NU>
   void AddStageHessian(const StageRecord& r, const double* p, double* hrow);
 
