@@ -19,8 +19,8 @@
 // the compiler keeps the rest in registers. Constants are read from an
 // array (the tape's constants, in slot order), so the code is valid for
 // any parameter values that give the same tape. Guards are checked: the
-// function returns false where a branch differs from the traced one, and
-// writes nothing then.
+// function returns false where a branch differs from the traced one, or
+// where an entry is not finite, and writes nothing then.
 //
 // Generated signature:
 //   bool name(const double* c, const double* z, const double* mu, double w,
@@ -368,6 +368,18 @@ inline std::string GeneratePointHessian(const Tape& tape, int nz, int nx,
   }
   for (auto [j, k] : entries) out << "  double h" << j << "_" << k << " = 0;\n";
   for (auto it = rev.rbegin(); it != rev.rend(); ++it) out << *it;
+  // Finite entries, or false (the caller falls back): h - h is 0 exactly
+  // for finite h and NaN otherwise. Checked here, on values still in
+  // registers: reading hess back after writing it entry by entry stalls
+  // on every load (a 16-byte load cannot forward two 8-byte stores), a
+  // third of the point Hessian's time.
+  if (!entries.empty()) {
+    out << "  const double finite = 0.0";
+    for (auto [j, k] : entries) {
+      out << "\n      + (h" << j << "_" << k << " - h" << j << "_" << k << ")";
+    }
+    out << ";\n  if (!(finite == 0.0)) return false;\n";
+  }
   out << "  for (int i = 0; i < " << nz * nz << "; ++i) hess[i] = 0;\n";
   for (auto [j, k] : entries) {
     out << "  hess[" << k * nz + j << "] = h" << j << "_" << k << ";\n";

@@ -359,13 +359,12 @@ class OcpProblem final : public Problem {
                           const double* mu, double w, const double* nu,
                           double* hess) const noexcept override {
     if constexpr (!HasHessianHooks<Model>() && Generated::kAvailable) {
-      // Plain arithmetic on doubles, which cannot throw: outside Guard,
-      // whose second look at the output would repeat the check below.
+      // Plain arithmetic on doubles, which cannot throw, and checks its
+      // result's finiteness itself: outside Guard.
       if (generated_) {
         double z[kNz];
         PackZ(t, x, u, z);
-        if (Generated::PointHessian(constants_.data(), z, mu, w, nu, hess) &&
-            AllFinite(hess, kNz * kNz)) {
+        if (Generated::PointHessian(constants_.data(), z, mu, w, nu, hess)) {
           return EvalStatus::kOk;
         }
       }
