@@ -132,9 +132,9 @@ void SegmentIntegrator::Prepare(SegmentOutput* out) const {
 }
 
 EvalStatus SegmentIntegrator::F(double t, const Eigen::VectorXd& x,
-                                const Eigen::VectorXd& u, double* jac,
-                                std::string* error) {
-  EvalStatus s = problem_.Dynamics(t, x.data(), u.data(), f_.data(), jac);
+                                const Eigen::VectorXd& u, double* f,
+                                double* jac, std::string* error) {
+  EvalStatus s = problem_.Dynamics(t, x.data(), u.data(), f, jac);
   if (s != EvalStatus::kOk) *error = problem_.last_error();
   return s;
 }
@@ -260,14 +260,14 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       if (implicit_) {
         // Newton on r(k) = k - f(t_i, x + h a k, u_i), from k = f(t_i, x, u_i).
         const double a = a_(i, i);
-        EvalStatus s = F(ti, xi_, ui_, nullptr, error);
+        EvalStatus s = F(ti, xi_, ui_, f_.data(), nullptr, error);
         if (s != EvalStatus::kOk) return s;
         k_[i] = f_;
         bool converged = false;
         for (int it = 0; it < newton_max_; ++it) {
           Eigen::VectorXd& y = sum_k_;
           y = xi_ + h * a * k_[i];
-          s = F(ti, y, ui_, jac_.data(), error);
+          s = F(ti, y, ui_, f_.data(), jac_.data(), error);
           if (s != EvalStatus::kOk) return s;
           const double res = (k_[i] - f_).lpNorm<Eigen::Infinity>();
           if (res <= newton_tol_ * (1 + k_[i].lpNorm<Eigen::Infinity>())) {
@@ -292,9 +292,11 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
         xi_ += h * a * k_[i];
       }
       // f, its Jacobian and L at the stage (into the stage's record).
-      EvalStatus s = F(ti, xi_, ui_, derivatives ? rec[i].jac : nullptr, error);
+      // An explicit stage's k_i is f there: written in place (a copy would
+      // reload what Dynamics just stored entry by entry, and stall).
+      EvalStatus s = F(ti, xi_, ui_, implicit_ ? f_.data() : k_[i].data(),
+                       derivatives ? rec[i].jac : nullptr, error);
       if (s != EvalStatus::kOk) return s;
-      if (!implicit_) Copy(nx, f_.data(), k_[i].data());
       double l = 0;
       s = problem_.RunningCost(ti, xi_.data(), ui_.data(), &l,
                                derivatives ? rec[i].lgrad : nullptr);
@@ -500,7 +502,8 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
           Axpy(nq, a * stage_bar_(p), r.dk + p * nq, c);
         }
       } else {
-        Copy(nx, adj_rhs, stage_bar_.data());
+        // ybar_i is adj_rhs itself (copying it would reload what was just
+        // stored entry by entry: a store-forwarding stall).
         for (int l = 0; l < i; ++l) {
           if (a_(i, l) == 0.0) continue;
           Axpy(nx, h * a_(i, l), adj_rhs, kbar_[l].data());
@@ -509,7 +512,7 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
           }
         }
       }
-      Axpy(nx, 1.0, stage_bar_.data(), xbar);
+      Axpy(nx, 1.0, implicit_ ? stage_bar_.data() : adj_rhs, xbar);
       EvalStatus s = problem_.PointHessian(r.t(), r.y, r.u, kbar_[i].data(),
                                            lbar, nullptr, point_hess_.data());
       if (s != EvalStatus::kOk) {

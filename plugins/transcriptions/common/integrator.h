@@ -148,8 +148,9 @@ class SegmentIntegrator {
   EvalStatus HessianImpl(const SegmentOutput& forward, const double* weight,
                          double cost_weight, Eigen::MatrixXd* hess,
                          std::string* error);
+  // f (nx) and, unless null, its Jacobian (nx x nz) at (t, x, u).
   EvalStatus F(double t, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
-               double* jac, std::string* error);
+               double* f, double* jac, std::string* error);
   // out (nq) = g^T d(y, u, t)/dq for a row g (nz) over the stage point of
   // r: dy/dq is a matrix, du/dq = [0, (1 - theta) I, theta I, 0] and
   // dt/dq = dt_ds e_S^T.
