@@ -63,6 +63,11 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
       break;
   }
   stages_ = static_cast<int>(b_.size());
+  for (int j = 0; j < substeps_; ++j) {
+    for (int i = 0; i < stages_; ++i) {
+      theta_.push_back((j + c_(i)) / substeps_);
+    }
+  }
   assert(stages_ <= kMaxStages);
   implicit_ = a_(0, 0) != 0.0;  // One-stage implicit methods only.
   f_.resize(nx_);
@@ -156,6 +161,17 @@ inline void Scale(int n, double a, const double* x, double* y) {
 inline void Copy(int n, const double* x, double* y) {
   std::memcpy(y, x, sizeof(double) * n);
 }
+// x = 0, n entries, of which N is a compile-time copy when positive: then
+// as unrolled vector stores (a memset of a fixed size compiles to rep stos
+// here, whose start-up the next store waits for: 7 % of Integrate).
+template <int N>
+inline void Zero(int n, double* x) {
+  if constexpr (N > 0) {
+    Eigen::Map<Eigen::Matrix<double, N, 1>>(x).setZero();
+  } else {
+    std::fill(x, x + n, 0.0);
+  }
+}
 inline bool Finite(int n, const double* x) {
   for (int c = 0; c < n; ++c) {
     if (!std::isfinite(x[c])) return false;
@@ -230,9 +246,9 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   double* X = X_.data();       // dx_j/dq, row-major nx x nq.
   double* dcost = out->dcost.data();
   if (derivatives) {
-    std::fill(X, X + nx * nq, 0.0);
+    Zero<NX * NQ>(nx * nq, X);
     for (int r = 0; r < nx; ++r) X[r * nq + r] = 1.0;
-    std::fill(dcost, dcost + nq, 0.0);
+    Zero<NQ>(nq, dcost);
   }
   double* x = x_.data();
   Copy(nx, xa, x);
@@ -251,7 +267,9 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
     }
     for (int i = 0; i < stages_; ++i) {
       const double ti = tj + c_(i) * h;
-      const double theta = (j + c_(i)) / M;
+      // The control's weight (j + c_i) / M, divided once (a division per
+      // stage stood on the path to the stage's evaluation).
+      const double theta = theta_[j * stages_ + i];
       for (int b = 0; b < nu; ++b) ui[b] = (1 - theta) * ua[b] + theta * ub[b];
       Copy(nx, x, xi);
       for (int l = 0; l < i; ++l) {
@@ -318,7 +336,7 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       // dh/dq = dtau e_S.
       double* zy = r.zy;
       Copy(nx * nq, X, zy);
-      std::fill(sum_k, sum_k + nx, 0.0);
+      Zero<NX>(nx, sum_k);
       for (int l = 0; l < i; ++l) {
         if (a_(i, l) == 0.0) continue;
         Axpy(nx * nq, h * a_(i, l), rec[l].dk, zy);
@@ -360,7 +378,7 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
     }
     out->cost += h * step_cost;
     // x_{j+1} = x_j + h sum b_i k_i.
-    std::fill(sum_k, sum_k + nx, 0.0);
+    Zero<NX>(nx, sum_k);
     for (int i = 0; i < stages_; ++i) Axpy(nx, b_(i), k_[i].data(), sum_k);
     Axpy(nx, h, sum_k, x);
     if (derivatives) {
@@ -458,8 +476,8 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   const int iS = nx + 2 * nu;
   double* hrow = hrow_.data();
   double* c = c_row_.data();
-  std::fill(hrow, hrow + nq * nq, 0.0);
-  std::fill(c, c + nq, 0.0);
+  Zero<NQ * NQ>(nq * nq, hrow);
+  Zero<NQ>(nq, c);
   double* xbar = xbar_.data();
   double* xbar_next = xbar_next_.data();
   double* adj_rhs = adj_rhs_.data();
@@ -603,6 +621,7 @@ void SegmentIntegrator::AddStageHessian(const StageRecord& r, const double* p,
     if (!live_[b]) continue;
     const double* zb = zy + b * nq;
     const double* wb = W + b * nq;
+#pragma GCC unroll 16
     for (int a = 0; a < nqa; ++a) {
       if (zb[a] != 0.0) Axpy(a + 1, zb[a], wb, hrow + a * nq);
     }

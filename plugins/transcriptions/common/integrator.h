@@ -179,6 +179,7 @@ class SegmentIntegrator {
   bool implicit_;
   Eigen::MatrixXd a_;
   Eigen::VectorXd b_, c_;
+  std::vector<double> theta_;  // (j + c_i) / M for stage i of substep j.
   // Workspace.
   Eigen::VectorXd f_, x_, xi_, ui_, sum_k_;
   RowMatrix jac_;
