@@ -2,7 +2,8 @@
 // the same sensitivities and Hessian as with them, except for the S
 // column, row and column, which it leaves zero. The conformance tests
 // check both against differences; this checks that skipping the S work
-// changes nothing else, bit for bit.
+// changes nothing else, bit for bit, and that an integrator refuses the
+// stages of another.
 #include "integrator.h"
 
 #include <gtest/gtest.h>
@@ -58,6 +59,13 @@ void ExpectSameWithoutS(Method method, int substeps) {
   EXPECT_TRUE(hb.row(iS).isZero(0.0));
   EXPECT_TRUE(hb.col(iS).isZero(0.0));
   EXPECT_NE(ha.row(iS).norm(), 0.0);
+  // The two lay out their stages differently (dk and dl are stored only
+  // with S): each refuses the other's, rather than reading out of bounds.
+  ASSERT_EQ(without.Hessian(a, weight.data(), 0.7, &hb, &error),
+            EvalStatus::kFatal);
+  EXPECT_NE(error.find("by this integrator"), std::string::npos) << error;
+  EXPECT_EQ(with.Hessian(b, weight.data(), 0.7, &ha, &error),
+            EvalStatus::kFatal);
 }
 
 TEST(SegmentIntegratorTest, WithoutTimeDerivativesOnlySIsZero) {

@@ -60,7 +60,7 @@
 // Generated code. OcpProblem<Model, Generated> takes a second, optional
 // parameter: derivative code generated at build time from a trace of the
 // model (trace.h, codegen.h; problems/CMakeLists.txt shows the build
-// rules). Point Hessians then run that straight-line code (cart-pole: 64
+// rules). Point Hessians then run that straight-line code (cart-pole: 46
 // against 291 ns), wherever it is valid (see Generated below), and
 // SecondOrder elsewhere. OcpProblem<Model> alone is SecondOrder only.
 //
@@ -204,6 +204,10 @@ codegen::Tape TraceModel(const Model& model, const ProblemInfo& info) {
 //   static constexpr int kStructure[];  // Tape::Structure() it was made from.
 //   static bool PointHessian(const double* c, const double* z,
 //       const double* mu, double w, const double* nu, double* hess);
+// PointHessian returns false, writing nothing, where the traced branches do
+// not hold or an entry is not finite (OcpProblem then falls back and
+// reports what the fallback finds); true means hess is finite, and
+// OcpProblem does not check it again.
 struct NoGeneratedCode {
   static constexpr bool kAvailable = false;
 };

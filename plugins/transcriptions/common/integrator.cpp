@@ -182,7 +182,7 @@ inline bool Finite(int n, const double* x) {
 
 // The shapes (nx, nu) for which the integrator is compiled with fixed
 // sizes: those of the built-in problems but the marionette. The vectors
-// and rows are 1 to 10 entries, where a run-time loop's setup, or the
+// and rows are 1 to 13 entries, where a run-time loop's setup, or the
 // library call that the compiler makes of a copy loop, costs as much as
 // the arithmetic; with fixed sizes every loop unrolls. Any other shape
 // runs the same code with run-time sizes (NX = NU = 0).
@@ -237,7 +237,8 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
   out->has_stages = false;  // Until this integration succeeds.
   // Sized on the first call, then only overwritten: no allocation per
   // evaluation (an Eigen vector copied into a vector would allocate).
-  if (out->times.size() != static_cast<size_t>(M) + 1 ||
+  if (out->times.size() != static_cast<size_t>(M) + 1 || out->x.size() != nx ||
+      out->dcost.size() != nq ||
       (derivatives &&
        out->stage_data.size() != static_cast<size_t>(M) * stages_ * stride_)) {
     Prepare(out);
@@ -453,8 +454,9 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
 //                xbar_j += ybar_i;
 //   and P_i = PointHessian at (t_i, y_i, u_i) with the final kbar_i, Lbar_i.
 // The forward pass (Integrate with derivatives) stores Z_i = d(y_i, u_i,
-// t_i)/dq, dk_i and dL_i, the same sensitivities as the Jacobian, so the
-// Hessian is the reverse sweep alone.
+// t_i)/dq, and dk_i and dL_i when S is a variable (only the row c reads
+// them), the same sensitivities as the Jacobian, so the Hessian is the
+// reverse sweep alone.
 template <int NX, int NU>
 EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
                                           const double* weight,
@@ -465,10 +467,13 @@ EvalStatus SegmentIntegrator::HessianImpl(const SegmentOutput& forward,
   const int M = substeps_;
   const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
   const int nz = nx + nu + 1, nq = NQ > 0 ? NQ : nq_;
-  if (!forward.has_stages) {
+  // The stages' layout is this integrator's (stride_): an output of
+  // another would be read out of bounds.
+  if (!forward.has_stages ||
+      forward.stage_data.size() != static_cast<size_t>(M) * stages_ * stride_) {
     *error =
         "SegmentIntegrator::Hessian needs the stages of an integration "
-        "with derivatives";
+        "with derivatives by this integrator";
     return EvalStatus::kFatal;
   }
   const double dtau = forward.dtau;

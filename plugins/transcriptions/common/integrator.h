@@ -55,8 +55,8 @@ using RowMatrix =
 // What the Hessian's reverse sweep needs of one stage of one substep, kept
 // by the forward pass with derivatives: the stage point (t, y, u), f's
 // Jacobian and L's gradient there, and the forward sensitivities of the
-// point and of k = f and L. The point's sensitivities d(y, u, t)/dq are
-// stored as dy/dq only: u = (1 - theta) u_a + theta u_b and
+// point and (with time derivatives) of k = f and L. The point's sensitivities
+// d(y, u, t)/dq are stored as dy/dq only: u = (1 - theta) u_a + theta u_b and
 // t = t_0 + (tau_a + (j + c_i) dtau) S are linear in q, with the constant
 // derivatives theta and dt_ds.
 //
