@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs the SDK, builds a plugin out of tree against it with
-# find_package(trajbench), and loads that plugin through --plugin-dir.
+# Installs the SDK, builds plugins out of tree against it with
+# find_package(trajbench) (an initializer, and a problem whose derivative
+# code is generated at build time by trajbench_generate_derivatives), and
+# loads them through --plugin-dir.
 set -euo pipefail
 src=$1
 build=$2
@@ -19,6 +21,7 @@ tb="$work/prefix/bin/trajbench"
 listing=$("$tb" plugins --plugin-dir "$plugin_dir")
 echo "$listing"
 grep -q "initializer    example-hold" <<<"$listing"
+grep -q "problem        example-pendulum" <<<"$listing"
 ! grep -q "failed to load" <<<"$listing"
 out=$("$tb" solve --plugin-dir "$plugin_dir" --problem double-integrator \
   --transcription hermite-simpson --solver ipopt --init example-hold --json)
@@ -30,4 +33,27 @@ assert abs(r["objective"] - 12) < 1e-8, r["objective"]
 init = [p for p in r["plugins"] if p["role"] == "initializer"][0]
 assert init["name"] == "example-hold", init
 print("ok: out-of-tree initializer", init["path"], "objective", r["objective"])
+PY
+
+# The out-of-tree problem uses its generated point Hessians, and solves by
+# multiple shooting's exact Hessian and by Hermite-Simpson, to nearly the
+# same optimum.
+"$work/build/check_generated"
+ms=$("$tb" solve --plugin-dir "$plugin_dir" --problem example-pendulum \
+  --transcription multiple-shooting --solver ipopt --intervals 40 --json)
+hs=$("$tb" solve --plugin-dir "$plugin_dir" --problem example-pendulum \
+  --transcription hermite-simpson --solver ipopt --intervals 40 --json)
+python3 - "$ms" "$hs" <<'PY'
+import json, sys
+ms, hs = (json.loads(a) for a in sys.argv[1:3])
+for r in (ms, hs):
+    assert r["status"] == "solved", (r["status"], r.get("message"))
+problem = [p for p in ms["plugins"] if p["role"] == "problem"][0]
+assert problem["name"] == "example-pendulum", problem
+# Two discretizations of one problem at N = 40: their optima agree to the
+# discretization error (HS's O(h^4) state error, RK4's one-step controls).
+rel = abs(ms["objective"] - hs["objective"]) / hs["objective"]
+assert rel < 1e-2, (ms["objective"], hs["objective"])
+print("ok: out-of-tree problem", problem["path"], "objectives",
+      ms["objective"], hs["objective"])
 PY
