@@ -2,10 +2,9 @@
 // every output of f, its Jacobian and the point Hessian is checked (the
 // generated point Hessians check their own entries, codegen.h; these
 // models have none), and a value is non-finite exactly when it is Inf or
-// NaN. The edges of the bit
-// test: the largest finite double, the smallest subnormal and -0.0 pass;
-// +-Inf and NaN in any entry are evaluation errors naming the function,
-// the problem and the time.
+// NaN. The edges of the bit test: the largest finite double, the smallest
+// subnormal and -0.0 pass; +-Inf and NaN in any entry are evaluation
+// errors naming the function, the problem and the time.
 #include "trajbench/problem_model.h"
 
 #include <gtest/gtest.h>

@@ -99,22 +99,9 @@ SegmentIntegrator::SegmentIntegrator(const Problem& problem, Method method,
   if (!time_) stage_dk_.assign(static_cast<size_t>(stages_) * sens, 0.0);
 }
 
-StageView<double> SegmentIntegrator::WritableStage(double* data, int s) {
-  StageView<double> r;
-  r.scalars = data + static_cast<size_t>(s) * stride_;
-  r.y = r.scalars + 3;
-  r.u = r.y + nx_;
-  r.lgrad = r.u + nu_;
-  r.jac = r.lgrad + nz_;
-  r.zy = r.jac + nx_ * nz_;
-  r.dk = time_ ? r.zy + nx_ * nq_
-               : stage_dk_.data() + (s % stages_) * (nx_ * nq_ + nq_);
-  r.dl = r.dk + nx_ * nq_;
-  return r;
-}
-
-StageRecord SegmentIntegrator::StoredStage(const double* data, int s) const {
-  StageRecord r;
+template <class T>
+StageView<T> SegmentIntegrator::StoredStage(T* data, int s) const {
+  StageView<T> r;
   r.scalars = data + static_cast<size_t>(s) * stride_;
   r.y = r.scalars + 3;
   r.u = r.y + nx_;
@@ -125,6 +112,22 @@ StageRecord SegmentIntegrator::StoredStage(const double* data, int s) const {
   r.dl = time_ ? r.dk + nx_ * nq_ : nullptr;
   return r;
 }
+
+StageView<double> SegmentIntegrator::WritableStage(double* data, int s) {
+  StageView<double> r = StoredStage(data, s);
+  if (!time_) {  // dk and dl of this substep's stage, in the workspace.
+    r.dk = stage_dk_.data() + (s % stages_) * (nx_ * nq_ + nq_);
+    r.dl = r.dk + nx_ * nq_;
+  }
+  return r;
+}
+
+namespace {
+// The read-only view of a writable one.
+StageRecord ReadOnly(const StageView<double>& r) {
+  return {r.scalars, r.y, r.u, r.lgrad, r.jac, r.zy, r.dk, r.dl};
+}
+}  // namespace
 
 void SegmentIntegrator::Prepare(SegmentOutput* out) const {
   out->x = Eigen::VectorXd::Zero(nx_);
@@ -331,8 +334,7 @@ EvalStatus SegmentIntegrator::IntegrateImpl(double t0, double span,
       r.scalars[2] = tau_a + (j + c_(i)) * dtau;
       Copy(nx, xi, r.y);
       Copy(nu, ui, r.u);
-      const StageRecord view =
-          StoredStage(out->stage_data.data(), j * stages_ + i);
+      const StageRecord view = ReadOnly(r);
       // dy_i/dq = dx_j/dq + h sum_l a_il dk_l/dq + (sum_l a_il k_l) dh/dq,
       // dh/dq = dtau e_S.
       double* zy = r.zy;
@@ -567,37 +569,25 @@ void SegmentIntegrator::ChainToQ(const double* g, const StageRecord& r,
                                  double* out) const {
   constexpr int NQ = NX > 0 ? NX + 2 * NU + 1 : 0;
   const int nx = NX > 0 ? NX : nx_, nu = NX > 0 ? NU : nu_;
+  const int nq = NQ > 0 ? NQ : nq_, nqa = NQ > 0 ? NQ : nqa_;
   const double* zy = r.zy;
-  if constexpr (NQ > 0) {
-    // With fixed sizes the row is summed in registers, and written once
-    // (out may alias zy as far as the compiler knows, so summing into out
-    // stores and reloads it after every term: 5 % of the forward pass).
-    // It runs over S too: the S entries are zero without time derivatives,
-    // and the row stays unrolled.
-    double acc[NQ] = {};
-    for (int b = 0; b < nx; ++b) {
-      const double gb = g[b];
-      if (gb == 0.0) continue;
-      for (int c = 0; c < NQ; ++c) acc[c] += gb * zy[b * NQ + c];
-    }
-    for (int b = 0; b < nu; ++b) {
-      acc[nx + b] += (1 - r.theta()) * g[nx + b];
-      acc[nx + nu + b] += r.theta() * g[nx + b];
-    }
-    if (time_) acc[nx + 2 * nu] += r.dt_ds() * g[nx + nu];
-    Copy(NQ, acc, out);
-  } else {
-    const int nq = nq_;
-    std::fill(out, out + nq, 0.0);
-    for (int b = 0; b < nx; ++b) {
-      if (g[b] != 0.0) Axpy(nqa_, g[b], zy + b * nq, out);
-    }
-    for (int b = 0; b < nu; ++b) {
-      out[nx + b] += (1 - r.theta()) * g[nx + b];
-      out[nx + nu + b] += r.theta() * g[nx + b];
-    }
-    if (time_) out[nx + 2 * nu] += r.dt_ds() * g[nx + nu];
+  // With fixed sizes the row is summed in a local array (registers) and
+  // written once: out may alias zy as far as the compiler knows, so summing
+  // into out stores and reloads it after every term (5 % of the forward
+  // pass). It runs over S too: the S entries are zero without time
+  // derivatives, and the row stays unrolled.
+  double local[NQ > 0 ? NQ : 1];
+  double* acc = NQ > 0 ? local : out;
+  Zero<NQ>(nq, acc);
+  for (int b = 0; b < nx; ++b) {
+    if (g[b] != 0.0) Axpy(nqa, g[b], zy + b * nq, acc);
   }
+  for (int b = 0; b < nu; ++b) {
+    acc[nx + b] += (1 - r.theta()) * g[nx + b];
+    acc[nx + nu + b] += r.theta() * g[nx + b];
+  }
+  if (time_) acc[nx + 2 * nu] += r.dt_ds() * g[nx + nu];
+  if constexpr (NQ > 0) Copy(NQ, acc, out);
 }
 
 template <int NX, int NU>

@@ -164,10 +164,11 @@ class SegmentIntegrator {
   void AddStageHessian(const StageRecord& r, const double* p, double* hrow);
 
   // Stage s (substep s / stages_, stage s % stages_) of the blocks at
-  // data; writable (with dk and dl in the workspace when they are not
-  // stored) or read-only.
+  // data, as stored (dk and dl null when they are not; T: double or
+  // const double), or writable, with dk and dl in the workspace then.
+  template <class T>
+  StageView<T> StoredStage(T* data, int s) const;
   StageView<double> WritableStage(double* data, int s);
-  StageRecord StoredStage(const double* data, int s) const;
 
   const Problem& problem_;
   int nx_, nu_, nz_, nq_, substeps_, stages_;
