@@ -3,6 +3,7 @@
 # that find_package(trajbench) works for plugins built out of tree.
 add_library(trajbench_sdk STATIC
   src/sdk/derivative_check.cpp
+  src/sdk/kkt.cpp
   src/sdk/options.cpp
   src/sdk/problem.cpp
   src/sdk/status.cpp
@@ -32,6 +33,7 @@ add_library(trajbench_host STATIC
   src/host/runner.cpp
   src/host/store.cpp
   src/host/suite.cpp
+  src/host/verdict.cpp
   src/host/worker.cpp)
 target_include_directories(trajbench_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajbench_host

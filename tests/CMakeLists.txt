@@ -13,7 +13,7 @@ endforeach()
 # Plugins that crash, hang, exhaust memory and return NaN, for the suite
 # runner's isolation tests; also kept out of the default plugin directory.
 set(TRAJBENCH_FAULT_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/fault_plugins)
-foreach(fault fault_solvers nan_problem)
+foreach(fault fault_solvers feasibility_solver nan_problem)
   trajbench_add_plugin(test_${fault}
     SOURCES plugins/${fault}.cpp
     LIBRARIES trajbench_warnings
@@ -37,6 +37,7 @@ add_executable(trajbench_tests
   options_test.cpp
   trajectory_test.cpp
   metrics_test.cpp
+  kkt_test.cpp
   transcription_conformance_test.cpp
   free_final_time_test.cpp
   convergence_test.cpp

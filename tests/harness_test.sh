@@ -20,7 +20,7 @@ q() { sqlite3 "$1" "$2"; }
 rc=$?
 [ "$rc" -eq 0 ] || fail "faults suite exited $rc: $(tail -5 "$tmp/faults.log")"
 got=$(q "$tmp/faults.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
-want="double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
+want="double-integrator:chatty-solver:iteration_limit double-integrator:exit-solver:error double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
 [ "$got" = "$want" ] && ok "fault statuses" || fail "fault statuses: got '$got', want '$want'"
 sig=$(q "$tmp/faults.db" "SELECT signal || ' ' || native_message FROM runs WHERE solver = 'segfault-solver'")
 [[ "$sig" == "11 killed by signal 11"* ]] && ok "crash names its signal" || fail "crash message: $sig"
@@ -30,6 +30,88 @@ tail=$(q "$tmp/faults.db" "SELECT stderr_tail FROM runs WHERE solver = 'hog-solv
 [[ "$tail" == *"out of memory"* ]] && ok "stderr tail kept" || fail "stderr tail: $tail"
 state=$(q "$tmp/faults.db" "SELECT state FROM experiments")
 [ "$state" = completed ] && ok "experiment completed" || fail "experiment state $state"
+# The result travels on its own channel: a plugin's prints are its stdout
+# tail, never the result; one that exits without a result is an error.
+out=$(q "$tmp/faults.db" "SELECT stdout_tail FROM runs WHERE solver = 'chatty-solver'")
+[[ "$out" == *'"status": "solved"'* ]] && ok "plugin stdout kept as a tail" || fail "chatty stdout tail: '$out'"
+msg=$(q "$tmp/faults.db" "SELECT error FROM runs WHERE solver = 'exit-solver'")
+[[ "$msg" == *"without writing its result"* ]] && ok "exit without a result is an error" || fail "exit-solver error: '$msg'"
+# Workers run with BLAS and OpenMP pinned to one thread, recorded with the
+# libraries loaded.
+pin=$(q "$tmp/faults.db" "SELECT threads || ' ' || json_extract(linear_algebra, '$.threads.OPENBLAS_NUM_THREADS') || ' ' || json_extract(linear_algebra, '$.threads.OMP_NUM_THREADS') || ' ' || json_array_length(linear_algebra, '$.blas') FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
+[ "$pin" = "1 1 1 1" ] && ok "threads pinned and recorded" || fail "threads/BLAS record: '$pin'"
+cpu=$(q "$tmp/faults.db" "SELECT cpu_time > 0 AND solve_cpu_time >= 0 AND load_average >= 0 FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
+[ "$cpu" = 1 ] && ok "CPU time and load recorded" || fail "cpu_time/solve_cpu_time/load_average: '$cpu'"
+# solve --json prints clean JSON whatever a plugin prints.
+"$bin" solve --plugin-dir "$faults" --problem double-integrator \
+  --transcription hermite-simpson --solver chatty-solver --json \
+  >"$tmp/solve.json" 2>"$tmp/solve.err"
+python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r['status']=='iteration_limit', r['status']" "$tmp/solve.json" &&
+  grep -q '"feasible": true' "$tmp/solve.err" &&
+  ok "solve --json is clean JSON, prints on stderr" || fail "solve --json: $(head -3 "$tmp/solve.json")"
+
+# results/SCHEMA.md documents exactly the store's columns and version.
+python3 - "$src/results/SCHEMA.md" "$tmp/faults.db" <<'PY' && ok "SCHEMA.md matches the store" || fail "SCHEMA.md and the store differ"
+import re, sqlite3, sys
+text = open(sys.argv[1]).read()
+con = sqlite3.connect(sys.argv[2])
+for table, head in (("runs", "## runs:"), ("experiments", "## experiments:")):
+    part = text[text.index(head):]
+    part = part[:part.index("\n## ", 1)]
+    documented = set()
+    in_columns = False  # Inside the table headed "| column | meaning |".
+    for line in part.splitlines():
+        if line.startswith("| column |"):
+            in_columns = True
+            continue
+        if not line.startswith("|"):
+            in_columns = False
+        m = re.match(r"\| ([a-z_0-9, ]+) \|", line)
+        if in_columns and m:
+            documented.update(c.strip() for c in m.group(1).split(","))
+    actual = {r[1] for r in con.execute(f"PRAGMA table_info({table})")}
+    if documented != actual:
+        print(f"{table}: undocumented {sorted(actual - documented)}, not in the store {sorted(documented - actual)}")
+        sys.exit(1)
+version = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0]
+if f"(now {version})" not in text:
+    print(f"SCHEMA.md does not say schema version {version}")
+    sys.exit(1)
+PY
+
+# 1b. The optimality certificate (tests/suites/certificate.yaml).
+"$bin" run "$src/tests/suites/certificate.yaml" --plugin-dir "$faults" \
+  --db "$tmp/cert.db" --jobs 2 >"$tmp/cert.log" 2>&1 || fail "certificate suite exited $?"
+# Ipopt's solved cells: certified, and successes wherever feasible (two
+# Hermite-Simpson cells overshoot a control bound between the points).
+bad=$(q "$tmp/cert.db" "SELECT problem || '/' || transcription || ':' || verdict || ':' || COALESCE(kkt_stationarity, 'null') FROM runs WHERE solver = 'ipopt' AND status = 'solved' AND (certified IS NOT 1 OR success != feasible)")
+n=$(q "$tmp/cert.db" "SELECT COUNT(*) FROM runs WHERE solver = 'ipopt' AND status = 'solved' AND success = 1")
+[ -z "$bad" ] && [ "$n" -ge 14 ] && ok "Ipopt's solved cells certified ($n successes)" ||
+  fail "Ipopt cells not certified ($n successes): $bad"
+# The feasibility solver's points away from Ipopt's optimum: never
+# certified nor a success; where feasible, uncertified by stationarity.
+pairs="FROM runs f JOIN runs i ON f.problem = i.problem AND f.transcription = i.transcription AND f.intervals = i.intervals WHERE f.solver = 'feasibility-solver' AND i.solver = 'ipopt' AND i.success = 1 AND f.status = 'solved' AND abs(f.objective - i.objective) > 1e-6 * (1 + abs(i.objective))"
+n=$(q "$tmp/cert.db" "SELECT COUNT(*) $pairs")
+bad=$(q "$tmp/cert.db" "SELECT f.problem || '/' || f.transcription || ':' || f.verdict || ':' || f.kkt_stationarity $pairs AND (f.certified IS NOT 0 OR f.success IS NOT 0 OR f.kkt_multipliers != 'least_squares' OR (f.feasible = 1 AND (f.verdict != 'uncertified' OR NOT f.kkt_stationarity > 1e-5)))")
+m=$(q "$tmp/cert.db" "SELECT COUNT(*) $pairs AND f.verdict = 'uncertified'")
+[ -z "$bad" ] && [ "$n" -ge 8 ] && [ "$m" -ge 6 ] && ok "all $n non-minimizers uncertified and no success ($m feasible ones by stationarity)" ||
+  fail "non-minimizers ($n, $m uncertified): $bad"
+"$bin" report "$tmp/cert.db" --out "$tmp/cert.md" || fail "certificate report"
+grep -q "uncertified" "$tmp/cert.md" && grep -q "KKT stationarity" "$tmp/cert.md" &&
+  ok "report shows the verdict and the stationarity residual" || fail "certificate report lacks verdict/stationarity"
+
+# 1c. A multiple-shooting run stopped early (3 iterations) leaves its joints
+# open: infeasible by its continuity gap, and the record says so.
+"$bin" solve --problem pendulum-swingup --transcription multiple-shooting \
+  --solver ipopt --max-iterations 3 --json >"$tmp/early.json" 2>/dev/null
+python3 - "$tmp/early.json" <<'PY' && ok "stopped multiple shooting: infeasible (dynamics), continuity gap recorded" || fail "stopped multiple shooting: $(head -c 300 "$tmp/early.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["status"] == "iteration_limit", r["status"]
+assert r["verdict"] == "failed" and r["success"] is False, r["verdict"]
+assert r["feasible"] is False and r["infeasible_parts"].split(",")[0] == "dynamics", r["infeasible_parts"]
+assert r["defect_max"] is None and r["continuity_gap"] > 1e-4, r["continuity_gap"]
+PY
 
 # 2. SIGKILL in the middle of a suite: every finished run is kept, and
 # --resume runs exactly the rest.
@@ -191,9 +273,27 @@ python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'
   ok "json report" || fail "json report"
 [ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
 
-# 8. The CI baseline: identical results pass; a lost solve or a moved
-# objective fails.
+# 8. The CI baseline: identical results pass; a lost solve, a moved
+# objective, a feasibility flip and solved -> acceptable fail.
 "$src/scripts/baseline" write "$tmp/all.db" "$tmp/baseline.json" >/dev/null
+cp "$tmp/baseline.json" "$tmp/baseline0.json"
+good="(SELECT MIN(rowid) FROM runs WHERE status = 'solved' AND feasible = 1)"
+cp "$tmp/all.db" "$tmp/flip.db"
+q "$tmp/flip.db" "UPDATE runs SET feasible = 0, infeasible_parts = 'dynamics', verdict = 'infeasible', success = 0 WHERE rowid = $good"
+if "$src/scripts/baseline" compare "$tmp/flip.db" "$tmp/baseline0.json" >"$tmp/bl.out"; then
+  fail "baseline: a feasibility flip passed"
+else
+  grep -q "feasible -> infeasible (dynamics)" "$tmp/bl.out" && ok "baseline: a feasibility flip fails" ||
+    fail "baseline output: $(cat "$tmp/bl.out")"
+fi
+cp "$tmp/all.db" "$tmp/acc.db"
+q "$tmp/acc.db" "UPDATE runs SET status = 'acceptable' WHERE rowid = $good"
+if "$src/scripts/baseline" compare "$tmp/acc.db" "$tmp/baseline0.json" >"$tmp/bl.out"; then
+  fail "baseline: solved -> acceptable passed"
+else
+  grep -q "status solved -> acceptable" "$tmp/bl.out" && ok "baseline: solved -> acceptable fails" ||
+    fail "baseline output: $(cat "$tmp/bl.out")"
+fi
 "$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >/dev/null &&
   ok "baseline: same results pass" || fail "baseline compare of identical results"
 python3 - "$tmp/baseline.json" <<'PY'

@@ -119,5 +119,49 @@ TEST(Metrics, NanFromTheDynamicsIsAnErrorThatNamesTheFunction) {
   EXPECT_FALSE(m.feasible);
 }
 
+// A shooting trajectory (no constraint times) is judged by its continuity:
+// an open joint of 1e-2 in the middle fails "dynamics" by the continuity gap,
+// which measures the jump itself (the drift before and after is nil: the
+// knots are the analytic optimum, whose interpolant is exact).
+TEST(Metrics, AShootingTrajectoryWithAnOpenJointIsInfeasible) {
+  auto p = MakeDoubleIntegrator();
+  Trajectory tr = Analytic(p, 8);
+  tr.constraint_times.clear();
+  Metrics closed = ComputeMetrics(p, tr);
+  EXPECT_LT(closed.continuity_gap, 1e-9);
+  EXPECT_TRUE(closed.feasible) << closed.error;
+  // Knot 4 moved: a jump between segment 3's end and segment 4's start.
+  tr.x[2 * 4] += 1e-2;
+  Metrics open = ComputeMetrics(p, tr);
+  EXPECT_NEAR(open.continuity_gap, 1e-2, 1e-8);
+  EXPECT_FALSE(open.feasible);
+  ASSERT_FALSE(open.infeasible.empty());
+  EXPECT_EQ(open.infeasible.front(), "dynamics");
+  // With the method's constraint times, the same trajectory is judged by its
+  // defects there instead (which the moved knot also breaks).
+  tr.constraint_times = Analytic(p, 8).constraint_times;
+  EXPECT_GT(ComputeMetrics(p, tr).defect_max, 1e-3);
+}
+
+// A figure that could not be computed never passes: an invalid trajectory
+// fails every part.
+TEST(Metrics, ANullMeasureFailsItsPart) {
+  auto p = MakeDoubleIntegrator();
+  Trajectory tr = Analytic(p, 4);
+  tr.x.pop_back();
+  Metrics m = ComputeMetrics(p, tr);
+  EXPECT_FALSE(m.feasible);
+  EXPECT_EQ(m.infeasible.size(), std::size(kFeasibilityParts));
+}
+
+// The gap to the reference is relative, |J_ref| floored only near zero.
+TEST(Metrics, TheObjectiveGapIsRelative) {
+  auto p = MakeDoubleIntegrator();  // J_ref = 12.
+  Trajectory tr = Analytic(p, 7);
+  for (double& u : tr.u) u *= 1.01;
+  Metrics m = ComputeMetrics(p, tr);
+  EXPECT_NEAR(m.objective_gap, (m.objective_true - 12.0) / 12.0, 1e-15);
+}
+
 }  // namespace
 }  // namespace trajbench::host

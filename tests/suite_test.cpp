@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <string>
@@ -153,6 +154,63 @@ TEST(SuiteTest, ErrorsNameFileLineAndKey) {
       "solvers: [ipopt]\n"
       "grids: [10, -1]\n",
       4, {"key 'grids'"});
+}
+
+// Integers are range-checked, never wrapped (4294967297 would be N = 1 as a
+// 32-bit int); every real must be finite.
+TEST(SuiteTest, OversizedIntegersAndNonFiniteRealsAreRefused) {
+  const std::string base =
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n";
+  ExpectSuiteError(base + "grids: [4294967297]\n", 4,
+                   {"key 'grids'", "'4294967297' is out of range"});
+  ExpectSuiteError(base + "grids: [99999999999999999999]\n", 4,
+                   {"key 'grids'", "out of range"});
+  ExpectSuiteError(base + "seeds: [-4294967297]\n", 4,
+                   {"key 'seeds'", "out of range"});
+  ExpectSuiteError(base + "tolerances: {max_iterations: 3000000000}\n", 4,
+                   {"key 'max_iterations'", "out of range"});
+  ExpectSuiteError(base + "limits: {time: inf}\n", 4,
+                   {"key 'time'", "expected a finite number, got 'inf'"});
+  ExpectSuiteError(base + "tolerances: {optimality: nan}\n", 4,
+                   {"key 'optimality'", "finite"});
+  ExpectSuiteError(base + "limits: {grace: -inf}\n", 4,
+                   {"key 'grace'", "finite"});
+  ExpectSuiteError(base + "tolerances: {gap: 0}\n", 4,
+                   {"key 'gap'", "must be positive"});
+  ExpectSuiteError(base + "limits: {threads: 0}\n", 4,
+                   {"key 'threads'", "must be at least 1"});
+}
+
+// The thread count and what judges a run (continuity, re-simulation and gap
+// tolerances) reach the cell, its worker copy and its run spec, and are
+// part of the key.
+TEST(SuiteTest, ThreadsAndVerdictTolerancesAreCellSettingsInTheKey) {
+  const std::string base =
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n";
+  Suite plain = Load(base);
+  Suite set = Load(base +
+                   "limits: {threads: 2}\n"
+                   "tolerances: {continuity: 1e-5, resimulation: 1e-3, "
+                   "gap: 1e-4}\n");
+  const Cell& c = plain.cells[0];
+  EXPECT_EQ(c.threads, 1);
+  EXPECT_TRUE(std::isnan(c.gap_tolerance));
+  EXPECT_EQ(c.continuity_tolerance, MetricOptions{}.continuity_tolerance);
+  const Cell back = Cell::FromJson(set.cells[0].ToJson());
+  EXPECT_EQ(back.threads, 2);
+  EXPECT_EQ(back.continuity_tolerance, 1e-5);
+  EXPECT_EQ(back.resimulation_tolerance, 1e-3);
+  EXPECT_EQ(back.gap_tolerance, 1e-4);
+  const RunSpec spec = back.ToRunSpec();
+  EXPECT_EQ(spec.metric_options.continuity_tolerance, 1e-5);
+  EXPECT_EQ(spec.metric_options.resimulation_tolerance, 1e-3);
+  EXPECT_EQ(spec.gap_tolerance, 1e-4);
+  EXPECT_NE(plain.cells[0].key, set.cells[0].key);
+  EXPECT_EQ(RunKey(back), set.cells[0].key);
 }
 
 // initializer_fallback reaches every cell and its run spec, and is part of

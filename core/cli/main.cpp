@@ -9,6 +9,7 @@
 // 1 the run could not complete (a plugin failed to create or initialize);
 // 2 a usage error (unknown plugin, option key, malformed value).
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -17,7 +18,9 @@
 #include "harness_cli.h"
 #include "host/convergence.h"
 #include "host/loader.h"
+#include "host/provenance.h"
 #include "host/run.h"
+#include "host/worker.h"
 
 namespace {
 
@@ -165,7 +168,15 @@ int main(int argc, char** argv) {
       ->add_option("--time-limit", spec.settings.max_wall_time,
                    "Solver-side wall time limit in seconds (0: none)")
       ->default_val(spec.settings.max_wall_time);
-  solve->add_flag("--json", json, "Print one JSON object");
+  solve->add_flag("--json", json,
+                  "Print one JSON object (on stdout; what plugins print goes "
+                  "to stderr)");
+  int threads = 1;
+  solve
+      ->add_option("--threads", threads,
+                   "BLAS and OpenMP threads (pinned before plugins load)")
+      ->default_val(1)
+      ->check(CLI::Range(1, 1024));
 
   trajbench::cli::HarnessCommands harness(app, plugin_dirs);
 
@@ -214,6 +225,11 @@ int main(int argc, char** argv) {
     spec.options.push_back(p);
   }
 
+  // Before any plugin library loads (they read it when loaded).
+  trajbench::host::PinLinearAlgebraThreads(threads);
+  // solve --json: plugins may print; the JSON keeps stdout to itself.
+  int json_fd = -1;
+  if (solve->parsed() && json) json_fd = trajbench::host::DivertStdout();
   Registry registry;
   registry.LoadAll(plugin_dirs);
   try {
@@ -237,7 +253,12 @@ int main(int argc, char** argv) {
     }
     auto result = trajbench::host::RunOne(registry, spec);
     if (json) {
-      std::cout << trajbench::host::ToJson(result).dump(2) << "\n";
+      const std::string text = trajbench::host::ToJson(result).dump(2) + "\n";
+      if (write(json_fd, text.data(), text.size()) !=
+          static_cast<ssize_t>(text.size())) {
+        std::cerr << "trajbench: cannot write the JSON output\n";
+        return 1;
+      }
     } else {
       std::cout << trajbench::host::ToText(result);
     }

@@ -1,14 +1,17 @@
 // Solvers that fail the way real code fails, for the isolation tests: one
 // dereferences a null pointer, one never returns (and ignores SIGTERM, so
 // the runner must escalate to SIGKILL), one allocates without bound, one
-// returns NaN. The runner must record each as a row (crashed, timeout,
-// out_of_memory, eval_error) and go on with the suite. Also a solver that
+// returns NaN, one prints to stdout, one exits. The runner must record each
+// as a row (crashed, timeout, out_of_memory, eval_error, its own status,
+// error) and go on with the suite. Also a solver that
 // needs an exact Hessian and a transcription that provides none, for the
 // capability checks.
 #include <signal.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -98,6 +101,51 @@ class NanSolver final : public trajbench::SolverBase {
   }
 };
 
+// Prints to stdout, as chatty solvers do (Ipopt's own print_level), a
+// result-shaped JSON object among its lines, then stops at the initial
+// point: the harness must record what it returned (iteration_limit), keep
+// the prints as the stdout tail, and never read them as the result.
+constexpr char kFakeResult[] =
+    R"({"status": "solved", "feasible": true, "objective": -1e9})";
+
+class ChattySolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<ChattySolver>(
+        "chatty-solver", "prints a result-shaped line, returns the guess");
+  }
+  explicit ChattySolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    std::printf("iter    objective    inf_pr\n%s\n", kFakeResult);
+    std::fflush(stdout);
+    result->z.resize(nlp.dims().n);
+    nlp.InitialPoint(result->z.data());
+    result->status = trajbench::SolveStatus::kIterationLimit;
+    result->native_message = "stopped at once";
+  }
+};
+
+// Prints a result-shaped object and ends the process with exit(0): no
+// result was written, so the run is an error, not what it printed.
+class ExitSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<ExitSolver>("exit-solver",
+                                 "prints a result-shaped line and exits 0");
+  }
+  explicit ExitSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult*) override {
+    std::printf("%s\n", kFakeResult);
+    std::exit(0);
+  }
+};
+
 // Declares that it needs an exact Hessian: a cell with a transcription that
 // provides none must be skipped, with the reason, before any worker starts.
 class NeedsHessianSolver final : public trajbench::SolverBase {
@@ -148,5 +196,5 @@ class NoHessianTranscription final : public trajbench::TranscriptionBase {
 
 }  // namespace
 
-TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver,
-                 NeedsHessianSolver, NoHessianTranscription);
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver, ChattySolver,
+                 ExitSolver, NeedsHessianSolver, NoHessianTranscription);

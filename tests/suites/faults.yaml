@@ -1,13 +1,17 @@
-# Five runs that fail in four ways (NaN twice: from the dynamics, and from
-# a solver that claims success), beside two that succeed: the runner must
-# record a row for each with the right status and finish the others.
+# Seven runs that fail in six ways (NaN twice: from the dynamics, and from
+# a solver that claims success; a solver that prints a result-shaped line;
+# one that exits), beside one that succeeds: the runner must record a row
+# for each with the right status and finish the others. The memory limit is
+# small: Ipopt must solve under it whatever BLAS the machine has (threads
+# pinned to one).
 name: faults
 problems:
   - problem: double-integrator
     intervals: 10
   - problem: nan-dynamics
 transcriptions: [hermite-simpson]
-solvers: [ipopt, segfault-solver, hang-solver, hog-solver, nan-solver]
+solvers: [ipopt, segfault-solver, hang-solver, hog-solver, nan-solver,
+          chatty-solver, exit-solver]
 grids: [10]
 exclude:
   - {problem: nan-dynamics, solver: "*-solver"}

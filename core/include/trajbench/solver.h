@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "trajbench/kkt.h"
 #include "trajbench/nlp.h"
 #include "trajbench/status.h"
 
@@ -35,7 +36,11 @@ struct SolveResult {
   SolveStatus status = SolveStatus::kError;
   int native_code = 0;
   std::string native_message;
-  std::vector<double> z;   // Final point, n entries (empty if none).
+  std::vector<double> z;  // Final point, n entries (empty if none).
+  // The multipliers at z in kkt.h's convention, if the solver has them
+  // (empty otherwise: the host then estimates least-squares multipliers).
+  // The host computes the KKT residuals itself either way.
+  Multipliers multipliers;
   double objective = 0.0;  // As the solver reports it.
   int iterations = 0;
   std::vector<IterationRecord> history;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <boost/numeric/odeint.hpp>
+#include <iterator>
 #include <stdexcept>
 #include <vector>
 
@@ -58,7 +59,40 @@ struct Evaluator {
     for (int i = 0; i < nx; ++i) d = std::max(d, std::abs(xd[i] - f[i]));
     return d;
   }
+  // The largest excess of the sampled x and u over their bounds.
+  double BoundExcess(const ProblemInfo& info) const {
+    double b = 0;
+    for (int i = 0; i < nx; ++i) {
+      b = std::max(b, Excess(x[i], info.x_lower[i], info.x_upper[i]));
+    }
+    for (int j = 0; j < nu; ++j) {
+      b = std::max(b, Excess(u[j], info.u_lower[j], info.u_upper[j]));
+    }
+    return b;
+  }
 };
+
+// Feasibility in parts (kFeasibilityParts); a figure that could not be
+// computed (NaN) never passes.
+void Judge(const Trajectory& traj, const MetricOptions& options, Metrics* out) {
+  Metrics& m = *out;
+  const double tol = options.feasibility_tolerance;
+  auto within = [](double v, double t) { return !std::isnan(v) && v <= t; };
+  const bool dynamics =
+      traj.constraint_times.empty()
+          ? within(m.continuity_gap, options.continuity_tolerance) &&
+                within(m.resim_error, options.resimulation_tolerance)
+          : within(m.defect_max, tol);
+  const bool holds[] = {dynamics, within(m.bound_violation_points, tol),
+                        within(m.bound_violation, tol),
+                        within(m.boundary_violation, tol),
+                        within(m.path_violation, tol)};
+  m.infeasible.clear();
+  for (size_t p = 0; p < std::size(holds); ++p) {
+    if (!holds[p]) m.infeasible.push_back(kFeasibilityParts[p]);
+  }
+  m.feasible = m.infeasible.empty();
+}
 
 }  // namespace
 
@@ -72,6 +106,7 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
   }
   if (!invalid.empty()) {
     m.error = "invalid trajectory: " + invalid;
+    Judge(traj, options, &m);
     return m;
   }
   const int nx = info.nx(), nu = info.nu(), nc = info.num_path;
@@ -111,14 +146,7 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     for (double t : dense) {
       ev.At(t);
       dense_defect = std::max(dense_defect, ev.Defect());
-      for (int i = 0; i < nx; ++i) {
-        bounds =
-            std::max(bounds, Excess(ev.x[i], info.x_lower[i], info.x_upper[i]));
-      }
-      for (int j = 0; j < nu; ++j) {
-        bounds =
-            std::max(bounds, Excess(ev.u[j], info.u_lower[j], info.u_upper[j]));
-      }
+      bounds = std::max(bounds, ev.BoundExcess(info));
       if (nc > 0) {
         if (problem.PathConstraints(t, ev.x.data(), ev.u.data(), ev.c.data(),
                                     nullptr) != EvalStatus::kOk) {
@@ -141,6 +169,17 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     }
     m.dense_defect_max = dense_defect;
     m.bound_violation = bounds;
+    // The same bounds where the method imposes them: the knots and the
+    // constraint times (bounds_between is the dense grid's excess).
+    double point_bounds = 0;
+    std::vector<double> points = traj.t;
+    points.insert(points.end(), traj.constraint_times.begin(),
+                  traj.constraint_times.end());
+    for (double t : points) {
+      ev.At(t);
+      point_bounds = std::max(point_bounds, ev.BoundExcess(info));
+    }
+    m.bound_violation_points = point_bounds;
     m.path_violation = path;
     if (!obstacles.empty()) m.clearance_min = clearance;
     if (analytic) {
@@ -199,49 +238,59 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     m.collocation_error = colloc;
     if (info.has_reference) {
       const double ref = info.reference.objective;
-      m.objective_gap = (m.objective_true - ref) / std::max(1.0, std::abs(ref));
+      m.objective_gap =
+          (m.objective_true - ref) / std::max(std::abs(ref), kGapFloor);
     }
   } catch (const EvalError& e) {
     m.error = std::string("evaluating the trajectory: ") + e.what();
+    Judge(traj, options, &m);
     return m;
   }
 
-  // Re-simulation: x' = f(t, x, u(t)) from x(t_0) with Dormand-Prince 5(4),
-  // restarted at every knot because u(t) may have kinks there.
+  // Re-simulation: x' = f(t, x, u(t)) with Dormand-Prince 5(4), restarted
+  // at every knot because u(t) may have kinks there. Twice: continuously
+  // from x(t_0) (resim_error), and over each interval alone from x(t_k)
+  // (continuity_gap), which isolates a jump at one joint from the drift an
+  // unstable system adds to the first.
+  namespace odeint = boost::numeric::odeint;
+  using State = std::vector<double>;
+  std::vector<double> u(nu);
+  long evaluations = 0;
+  auto rhs = [&](const State& x, State& dxdt, double t) {
+    if (++evaluations > options.resim_max_evaluations) {
+      throw EvalError("re-simulation exceeded " +
+                      std::to_string(options.resim_max_evaluations) +
+                      " evaluations (stiff or unstable)");
+    }
+    traj.Control(t, u.data());
+    dxdt.resize(nx);
+    if (problem.Dynamics(t, x.data(), u.data(), dxdt.data(), nullptr) !=
+        EvalStatus::kOk) {
+      throw EvalError(problem.last_error());
+    }
+  };
+  auto stepper =
+      odeint::make_controlled(options.resim_tolerance, options.resim_tolerance,
+                              odeint::runge_kutta_dopri5<State>());
+  // Integrates x over interval k; returns ||x - x(t_{k+1})||_inf.
+  State knot(nx);
+  auto step = [&](int k, State& x) {
+    const double h = traj.t[k + 1] - traj.t[k];
+    odeint::integrate_adaptive(stepper, rhs, x, traj.t[k], traj.t[k + 1],
+                               h / 10);
+    traj.State(traj.t[k + 1], knot.data());
+    double gap = 0;
+    for (int i = 0; i < nx; ++i) {
+      if (!std::isfinite(x[i])) throw EvalError("re-simulation diverged");
+      gap = std::max(gap, std::abs(x[i] - knot[i]));
+    }
+    return gap;
+  };
   try {
-    namespace odeint = boost::numeric::odeint;
-    using State = std::vector<double>;
-    std::vector<double> u(nu);
-    long evaluations = 0;
-    auto rhs = [&](const State& x, State& dxdt, double t) {
-      if (++evaluations > options.resim_max_evaluations) {
-        throw EvalError("re-simulation exceeded " +
-                        std::to_string(options.resim_max_evaluations) +
-                        " evaluations (stiff or unstable)");
-      }
-      traj.Control(t, u.data());
-      dxdt.resize(nx);
-      if (problem.Dynamics(t, x.data(), u.data(), dxdt.data(), nullptr) !=
-          EvalStatus::kOk) {
-        throw EvalError(problem.last_error());
-      }
-    };
-    auto stepper = odeint::make_controlled(options.resim_tolerance,
-                                           options.resim_tolerance,
-                                           odeint::runge_kutta_dopri5<State>());
-    State x(nx), knot(nx);
+    State x(nx);
     traj.State(traj.t[0], x.data());
     double worst = 0;
-    for (int k = 0; k + 1 < K; ++k) {
-      const double h = traj.t[k + 1] - traj.t[k];
-      odeint::integrate_adaptive(stepper, rhs, x, traj.t[k], traj.t[k + 1],
-                                 h / 10);
-      traj.State(traj.t[k + 1], knot.data());
-      for (int i = 0; i < nx; ++i) {
-        if (!std::isfinite(x[i])) throw EvalError("re-simulation diverged");
-        worst = std::max(worst, std::abs(x[i] - knot[i]));
-      }
-    }
+    for (int k = 0; k + 1 < K; ++k) worst = std::max(worst, step(k, x));
     m.resim_error = worst;
     double final_error = 0;
     for (int i = 0; i < nx; ++i) {
@@ -254,12 +303,21 @@ Metrics ComputeMetrics(const Problem& problem, const Trajectory& traj,
     m.resim_final_error = INFINITY;
     m.error = std::string("re-simulation: ") + e.what();
   }
+  try {
+    evaluations = 0;
+    State x(nx);
+    double worst = 0;
+    for (int k = 0; k + 1 < K; ++k) {
+      traj.State(traj.t[k], x.data());
+      worst = std::max(worst, step(k, x));
+    }
+    m.continuity_gap = worst;
+  } catch (const std::exception& e) {
+    m.continuity_gap = INFINITY;
+    if (m.error.empty()) m.error = std::string("continuity: ") + e.what();
+  }
 
-  const double tol = options.feasibility_tolerance;
-  auto within = [tol](double v) { return std::isnan(v) || v <= tol; };
-  m.feasible = within(m.defect_max) && within(m.bound_violation) &&
-               within(m.path_violation) && within(m.boundary_violation) &&
-               !std::isnan(m.bound_violation);
+  Judge(traj, options, &m);
   return m;
 }
 

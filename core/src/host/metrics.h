@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "trajbench/problem.h"
 #include "trajbench/trajectory.h"
@@ -27,13 +28,43 @@ struct MetricOptions {
   // Bound, path, boundary and defect violations at or below this count as
   // feasible.
   double feasibility_tolerance = 1e-6;
+  // The dynamics of a trajectory without constraint times (the shooting
+  // methods, whose dynamics hold by integration): feasible when the
+  // continuity gap is at or below `continuity_tolerance` and the
+  // re-simulation error at or below `resimulation_tolerance` (absolute,
+  // inf-norm, the state's units). A converged shooting solution's gap is
+  // its integrator's local error, well below 1e-4 at the grids a problem
+  // set uses; a joint left open (a stopped or diverged run) is of the order
+  // of the state. The re-simulation error adds the drift of an unstable
+  // system over the horizon, hence the looser bound.
+  double continuity_tolerance = 1e-4;
+  double resimulation_tolerance = 1e-2;
 };
+
+// The parts of feasibility, judged apart (Metrics::infeasible lists the
+// parts that fail). A part whose measure is NaN (not computed) fails.
+//   dynamics:        defect_max <= feasibility_tolerance where the method
+//                    has constraint times; otherwise continuity_gap <=
+//                    continuity_tolerance and resim_error <=
+//                    resimulation_tolerance.
+//   bounds:          bound_violation_points <= feasibility_tolerance.
+//   bounds_between:  bound_violation (dense grid) <= feasibility_tolerance.
+//   boundary:        boundary_violation <= feasibility_tolerance.
+//   path:            path_violation <= feasibility_tolerance.
+inline constexpr const char* kFeasibilityParts[] = {
+    "dynamics", "bounds", "bounds_between", "boundary", "path"};
+
+// Below this |J_ref| the objective gap divides by it instead: references
+// at or near zero get an absolute gap.
+inline constexpr double kGapFloor = 1e-6;
 
 // NaN marks a figure that does not apply (no reference, no analytic
 // solution) or could not be computed (see `error`).
 struct Metrics {
   double objective_true = NAN;  // int L dt + Phi on the interpolant.
-  double objective_gap = NAN;   // (objective_true - J_ref) / max(1, |J_ref|).
+  // (objective_true - J_ref) / max(|J_ref|, kGapFloor): relative, signed
+  // (negative: below the reference).
+  double objective_gap = NAN;
   // max ||x'(t) - f(t, x(t), u(t))||_inf over the constraint times.
   double defect_max = NAN;
   // The same over the dense grid.
@@ -45,6 +76,13 @@ struct Metrics {
   double resim_error = NAN;
   // Violation of the final conditions by x_sim(t_f), inf-norm.
   double resim_final_error = NAN;
+  // max over intervals [t_k, t_{k+1}] of the trajectory of
+  // ||x_sim,k(t_{k+1}) - x(t_{k+1})||_inf, x_sim,k re-simulated from x(t_k)
+  // over that interval alone: the gap at a shooting segment's joint (and
+  // each integrator step's local error against an accurate integration).
+  double continuity_gap = NAN;
+  // State and control bounds at the knots and constraint times.
+  double bound_violation_points = NAN;
   double bound_violation = NAN;  // State and control bounds, dense grid.
   // max(c, 0), dense grid; obstacle constraints (PlanningView::obstacles)
   // without their margin, i.e. against the true geometry.
@@ -56,6 +94,8 @@ struct Metrics {
   double state_error = NAN;         // max ||x - x*||_inf, dense grid.
   double control_error = NAN;       // max ||u - u*||_inf, dense grid.
   bool feasible = false;
+  // The kFeasibilityParts that fail, in that order; empty iff feasible.
+  std::vector<std::string> infeasible;
   std::string error;  // Why a figure could not be computed, if one could not.
 };
 

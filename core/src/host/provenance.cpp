@@ -3,9 +3,13 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "trajbench/plugin.h"
@@ -62,6 +66,53 @@ const nlohmann::json& Provenance() {
     return j;
   }();
   return p;
+}
+
+const std::vector<std::string>& ThreadVariables() {
+  static const std::vector<std::string> v = {
+      "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+      "BLIS_NUM_THREADS", "GOTO_NUM_THREADS"};
+  return v;
+}
+
+void PinLinearAlgebraThreads(int threads) {
+  const std::string n = std::to_string(threads < 1 ? 1 : threads);
+  for (const std::string& v : ThreadVariables())
+    setenv(v.c_str(), n.c_str(), 1);
+}
+
+nlohmann::json LinearAlgebra() {
+  // /proc/self/maps lists every file the loader mapped; a library appears
+  // once per segment, so collect the distinct resolved paths.
+  std::set<std::string> blas, lapack;
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    const auto slash = line.find('/');
+    if (slash == std::string::npos) continue;
+    const std::string path = line.substr(slash);
+    const std::string name = std::filesystem::path(path).filename().string();
+    const bool is_blas = name.find("blas") != std::string::npos ||
+                         name.find("libmkl") != std::string::npos ||
+                         name.find("libblis") != std::string::npos;
+    const bool is_lapack = name.find("lapack") != std::string::npos;
+    if (!is_blas && !is_lapack) continue;
+    std::error_code ec;
+    std::string real = std::filesystem::canonical(path, ec).string();
+    if (ec) real = path;
+    (is_lapack ? lapack : blas).insert(real);
+  }
+  nlohmann::json threads = nlohmann::json::object();
+  for (const std::string& v : ThreadVariables()) {
+    const char* value = std::getenv(v.c_str());
+    threads[v] = value == nullptr ? nlohmann::json(nullptr) : value;
+  }
+  return {{"blas", blas}, {"lapack", lapack}, {"threads", threads}};
+}
+
+double LoadAverage() {
+  double load[1];
+  return getloadavg(load, 1) == 1 ? load[0] : NAN;
 }
 
 }  // namespace trajbench::host

@@ -1,6 +1,7 @@
 #include "host/report.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -35,9 +36,16 @@ std::string Sci(double v) {
   return std::isnan(v) ? "-" : fmt::format("{:.2e}", v);
 }
 
-bool Success(const nlohmann::json& r) {
-  std::string s = Str(r["status"]);
-  return (s == "solved" || s == "acceptable") && Num(r["feasible"]) == 1;
+// The verdict the run recorded (verdict.h): nothing here re-decides it.
+bool Success(const nlohmann::json& r) { return Num(r["success"]) == 1; }
+
+// The verdict with the failed parts of feasibility, for the tables.
+std::string VerdictLabel(const nlohmann::json& r) {
+  std::string v = Str(r["verdict"]);
+  if (v == "infeasible" && !Str(r["infeasible_parts"]).empty()) {
+    v += ": " + Str(r["infeasible_parts"]);
+  }
+  return v;
 }
 
 struct Table {
@@ -140,6 +148,9 @@ std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
       Sci(Num(r["defect_max"])),
       Sci(Num(r["dense_defect_max"])),
       Sci(Num(r["resim_error"])),
+      Sci(Num(r["continuity_gap"])),
+      Sci(Num(r["kkt_stationarity"])),
+      VerdictLabel(r),
       r["iterations"].is_null() ? "-" : Str(r["iterations"]),
       std::isnan(solve) ? "-" : fmt::format("{:.4f}", solve),
       solve > 0 && !std::isnan(cb) ? fmt::format("{:.1f}", 100 * cb / solve)
@@ -179,6 +190,7 @@ Data Collect(const std::string& db) {
   d.iteration_profile = PerformanceProfile(iters);
   for (const std::string& m : d.methods) {
     int runs = 0, ok = 0, skipped = 0;
+    std::map<std::string, int> verdicts, parts;
     double log_sum = 0;
     std::vector<double> gaps;
     for (const auto& r : d.runs) {
@@ -188,6 +200,12 @@ Data Collect(const std::string& db) {
         continue;
       }
       ++runs;
+      ++verdicts[Str(r["verdict"])];
+      if (Str(r["verdict"]) == "infeasible") {
+        std::stringstream list(Str(r["infeasible_parts"]));
+        std::string part;
+        while (std::getline(list, part, ',')) ++parts[part];
+      }
       bool success = Success(r);
       ok += success;
       double t = success ? Num(r["solve_time"]) : Num(r["time_limit"]);
@@ -197,10 +215,17 @@ Data Collect(const std::string& db) {
       if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
     }
     double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
+    nlohmann::json infeasible_parts = nlohmann::json::object();
+    for (const auto& [part, count] : parts) infeasible_parts[part] = count;
     d.summary.push_back(
         {{"method", m},
          {"runs", runs},
          {"successes", ok},
+         {"local_optima", verdicts["local_optimum"]},
+         {"uncertified", verdicts["uncertified"]},
+         {"infeasible", verdicts["infeasible"]},
+         {"infeasible_parts", infeasible_parts},
+         {"failed", verdicts["failed"]},
          {"skipped", skipped},
          {"success_rate", runs ? double(ok) / runs : 0.0},
          {"time_sgm",
@@ -220,9 +245,10 @@ Table InitializerTable(const Data& d) {
   for (const auto& r : d.runs) initializers.insert(Str(r["initializer_label"]));
   if (initializers.size() < 2) return t;
   t.title =
-      "Initial guesses (success: solved or acceptable and feasible on the "
-      "dense grid, obstacles against their true geometry; medians over "
-      "seeds; total time = initialization + setup + solve)";
+      "Initial guesses (success: the run's verdict, see the summary; "
+      "obstacles against their true geometry; medians over seeds; total "
+      "time = initialization + setup + solve; init failures: the "
+      "initializer failed, or fell back to the default guess)";
   t.header = {"problem",          "transcription",
               "initializer",      "runs",
               "success rate",     "median objective",
@@ -252,7 +278,10 @@ Table InitializerTable(const Data& d) {
         init.push_back(Num((*r)["init_time"]));
       if (!std::isnan(Num((*r)["guess_clearance_min"])))
         clearance.push_back(Num((*r)["guess_clearance_min"]));
-      if (Str((*r)["init_status"]) != "ok") ++failures;
+      // Only the initializer's own failures (a timeout or a crash has no
+      // init_status, or "ok").
+      const std::string init = Str((*r)["init_status"]);
+      if (init == "failed" || init == "fallback") ++failures;
       if (Success(*r)) {
         ++successes;
         objective.push_back(Num((*r)["objective"]));
@@ -289,6 +318,9 @@ std::vector<Table> Tables(const Data& d) {
                 "defect_max",
                 "dense_defect_max",
                 "resim_error",
+                "continuity_gap",
+                "KKT stationarity",
+                "verdict",
                 "iterations",
                 "solve [s]",
                 "eval share [%]"};
@@ -300,16 +332,30 @@ std::vector<Table> Tables(const Data& d) {
   }
   Table s;
   s.title = fmt::format(
-      "Summary per method (success: solved or acceptable and feasible; time: "
+      "Summary per method (success: solved or acceptable, feasible in "
+      "every part, KKT-certified and, where the suite sets a gap tolerance, "
+      "within it of the reference; local optima are certified and feasible "
+      "beyond the gap tolerance; infeasible lists the failing parts; time: "
       "shifted geometric mean, shift {} s, failures at the time limit)",
       kTimeShift);
-  s.header = {"method",       "runs",         "successes",
-              "success rate", "time sgm [s]", "median abs(gap)",
-              "skipped"};
+  s.header = {"method",          "runs",         "successes",
+              "success rate",    "local optima", "uncertified",
+              "infeasible",      "failed",       "time sgm [s]",
+              "median abs(gap)", "skipped"};
   for (const auto& m : d.summary) {
+    std::string infeasible = Str(m["infeasible"]);
+    std::vector<std::string> parts;
+    for (const auto& [part, count] : m["infeasible_parts"].items()) {
+      parts.push_back(fmt::format("{} {}", part, count.get<int>()));
+    }
+    if (!parts.empty()) {
+      infeasible += " (" + fmt::format("{}", fmt::join(parts, ", ")) + ")";
+    }
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
          fmt::format("{:.0f}%", 100 * m["success_rate"].get<double>()),
+         Str(m["local_optima"]), Str(m["uncertified"]), infeasible,
+         Str(m["failed"]),
          m["time_sgm"].is_null()
              ? "-"
              : fmt::format("{:.4f}", m["time_sgm"].get<double>()),
@@ -438,6 +484,11 @@ std::string Report(const std::string& db, const std::string& format) {
                                      "seed",
                                      "repetition",
                                      "status",
+                                     "verdict",
+                                     "success",
+                                     "infeasible_parts",
+                                     "certified",
+                                     "kkt_stationarity",
                                      "native_message",
                                      "objective",
                                      "objective_true",
@@ -446,6 +497,8 @@ std::string Report(const std::string& db, const std::string& format) {
                                      "dense_defect_max",
                                      "collocation_error",
                                      "resim_error",
+                                     "continuity_gap",
+                                     "bound_violation_points",
                                      "bound_violation",
                                      "path_violation",
                                      "boundary_violation",
@@ -453,6 +506,7 @@ std::string Report(const std::string& db, const std::string& format) {
                                      "iterations",
                                      "setup_time",
                                      "solve_time",
+                                     "solve_cpu_time",
                                      "callback_time",
                                      "solver_time",
                                      "wall_time",

@@ -1,10 +1,13 @@
 #include "host/run.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
+#include <optional>
 #include <sstream>
 
 #include "host/provenance.h"
@@ -16,6 +19,13 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
+}
+
+// CPU seconds of this process, every thread (a threaded BLAS included).
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 // Forwards to the transcription's NLP, timing every evaluation and counting
@@ -115,9 +125,12 @@ std::string CapabilityGap(const ProblemInfo& info,
   return "";
 }
 
-RunResult RunOne(const Registry& registry, const RunSpec& spec) {
+namespace {
+
+RunResult RunCell(const Registry& registry, const RunSpec& spec) {
   RunResult r;
   r.spec = spec;
+  r.load_average = LoadAverage();
   // Everything the request names must exist and be valid before anything
   // runs: these are usage errors.
   const PluginRecord& problem_rec =
@@ -185,6 +198,12 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
   try {
     auto problem = Registry::Create<Problem>(problem_rec, roles[0].overrides);
     const ProblemInfo& info = problem->info();
+    if (info.has_reference) {
+      r.reference = {{"objective", Num(info.reference.objective)},
+                     {"kind", ReferenceKindName(info.reference.kind)},
+                     {"source", info.reference.source},
+                     {"tolerance", Num(info.reference.tolerance)}};
+    }
     Grid grid;
     if (!spec.knots.empty()) {
       grid.tau = spec.knots;
@@ -252,8 +271,11 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     TimedNlp timed(*nlp, &r.timing.callback, &r.evaluations);
     SolveResult solved;
     auto solve_start = Clock::now();
+    const double cpu_start = ProcessCpuSeconds();
     solver->Solve(timed, spec.settings, &solved);
     r.timing.solve = Seconds(solve_start, Clock::now());
+    r.timing.solve_cpu = ProcessCpuSeconds() - cpu_start;
+    r.linear_algebra = LinearAlgebra();
     r.timing.solver = r.timing.solve - r.timing.callback;
     // The guess is measured like a solution: its defect, re-simulation,
     // violations and obstacle clearance, from the trajectory alone. After
@@ -274,9 +296,19 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
       return r;
     }
 
-    // The harness's own figures, from the returned point only.
+    // The harness's own figures, from the returned point only. A point of
+    // the wrong size is no solution, whatever the solver says.
     if (static_cast<int>(solved.z.size()) != r.nlp_dims.n) {
-      r.error = "the solver returned no point";
+      r.status = SolveStatus::kError;
+      r.error =
+          solved.z.empty()
+              ? fmt::format("the solver returned no point (it reported {})",
+                            SolveStatusName(solved.status))
+              : fmt::format(
+                    "the solver returned a point of {} entries for an NLP of "
+                    "{} variables (it reported {})",
+                    solved.z.size(), r.nlp_dims.n,
+                    SolveStatusName(solved.status));
       return r;
     }
     double f = NAN;
@@ -291,14 +323,37 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
     if ((r.status == SolveStatus::kSolved ||
          r.status == SolveStatus::kAcceptable) &&
         !r.metrics.feasible) {
-      r.status_flag = "the solver reports " +
-                      std::string(SolveStatusName(r.status)) +
-                      " but the harness measures the trajectory infeasible";
+      r.status_flag = fmt::format(
+          "the solver reports {} but the harness measures the trajectory "
+          "infeasible ({})",
+          SolveStatusName(r.status), fmt::join(r.metrics.infeasible, ", "));
     }
+    // The certificate: the KKT residuals at the point, with the solver's
+    // multipliers where it gives them.
+    const double primal_tol =
+        kCertificateSlack * spec.settings.feasibility_tolerance;
+    const double dual_tol =
+        kCertificateSlack * spec.settings.optimality_tolerance;
+    r.kkt = ComputeKkt(*nlp, solved.z.data(), &solved.multipliers, primal_tol);
+    r.certified = r.kkt.error.empty() && r.kkt.primal <= primal_tol &&
+                  r.kkt.stationarity <= dual_tol &&
+                  r.kkt.complementarity <= dual_tol;
   } catch (const PluginError& e) {
     r.status = SolveStatus::kError;
     r.error = e.what();
   }
+  return r;
+}
+
+}  // namespace
+
+RunResult RunOne(const Registry& registry, const RunSpec& spec) {
+  RunResult r = RunCell(registry, spec);
+  std::optional<bool> certified;
+  if (!r.kkt.multipliers.empty()) certified = r.certified;
+  r.verdict =
+      JudgeRun({SolveStatusName(r.status), r.metrics.feasible, certified,
+                r.metrics.objective_gap, spec.gap_tolerance});
   return r;
 }
 
@@ -316,7 +371,19 @@ nlohmann::json ToJson(const RunResult& r) {
   j["native_status"] = r.native_code;
   j["native_message"] = r.native_message;
   j["status_flag"] = r.status_flag;
+  j["verdict"] = VerdictName(r.verdict);
+  j["success"] = r.verdict == Verdict::kSuccess;
   j["feasible"] = m.feasible;
+  j["infeasible_parts"] = fmt::format("{}", fmt::join(m.infeasible, ","));
+  j["certified"] = r.kkt.multipliers.empty() ? nlohmann::json(nullptr)
+                                             : nlohmann::json(r.certified);
+  j["kkt_primal"] = Num(r.kkt.primal);
+  j["kkt_stationarity"] = Num(r.kkt.stationarity);
+  j["kkt_complementarity"] = Num(r.kkt.complementarity);
+  j["kkt_multipliers"] = r.kkt.multipliers;
+  j["kkt_error"] = r.kkt.error;
+  j["reference"] = r.reference;
+  j["gap_tolerance"] = Num(r.spec.gap_tolerance);
   j["error"] = r.error;
   j["metric_error"] = m.error;
   j["objective"] = Num(r.objective);
@@ -327,6 +394,8 @@ nlohmann::json ToJson(const RunResult& r) {
   j["collocation_error"] = Num(m.collocation_error);
   j["resim_error"] = Num(m.resim_error);
   j["resim_final_error"] = Num(m.resim_final_error);
+  j["continuity_gap"] = Num(m.continuity_gap);
+  j["bound_violation_points"] = Num(m.bound_violation_points);
   j["bound_violation"] = Num(m.bound_violation);
   j["path_violation"] = Num(m.path_violation);
   j["clearance_min"] = Num(m.clearance_min);
@@ -337,6 +406,7 @@ nlohmann::json ToJson(const RunResult& r) {
   j["setup_time"] = r.timing.setup;
   j["init_time"] = r.timing.init;
   j["solve_time"] = r.timing.solve;
+  j["solve_cpu_time"] = r.timing.solve_cpu;
   j["callback_time"] = r.timing.callback;
   j["solver_time"] = r.timing.solver;
   j["evaluations"] = {{"f", r.evaluations.f},
@@ -354,7 +424,10 @@ nlohmann::json ToJson(const RunResult& r) {
       {"max_iterations", r.spec.settings.max_iterations},
       {"max_wall_time", r.spec.settings.max_wall_time},
       {"metric_feasibility_tolerance",
-       r.spec.metric_options.feasibility_tolerance}};
+       r.spec.metric_options.feasibility_tolerance},
+      {"continuity_tolerance", r.spec.metric_options.continuity_tolerance},
+      {"resimulation_tolerance", r.spec.metric_options.resimulation_tolerance},
+      {"certificate_slack", kCertificateSlack}};
   j["options"] = r.options;
   nlohmann::json solver_settings = nlohmann::json::object();
   for (const auto& [k, v] : r.solver_settings) solver_settings[k] = v;
@@ -390,6 +463,8 @@ nlohmann::json ToJson(const RunResult& r) {
                    {"metric_error", gm.error}};
   j["initializer_run"] = init;
   j["plugins"] = r.plugins;
+  j["linear_algebra"] = r.linear_algebra;
+  j["load_average"] = Num(r.load_average);
   j["provenance"] = Provenance();
   return j;
 }
@@ -403,9 +478,20 @@ std::string ToText(const RunResult& r) {
   s << fmt::format("{} / {} / {} / {}, N = {}\n", r.spec.problem,
                    r.spec.transcription, r.spec.solver, r.spec.initializer,
                    r.intervals);
-  s << fmt::format("  status             {} (native {}: {}){}\n",
-                   SolveStatusName(r.status), r.native_code, r.native_message,
-                   r.metrics.feasible ? ", feasible" : ", not feasible");
+  s << fmt::format(
+      "  status             {} (native {}: {}){}\n", SolveStatusName(r.status),
+      r.native_code, r.native_message,
+      r.metrics.feasible
+          ? ", feasible"
+          : fmt::format(", not feasible ({})", fmt::join(m.infeasible, ", ")));
+  s << fmt::format("  verdict            {}\n", VerdictName(r.verdict));
+  if (!r.kkt.multipliers.empty()) {
+    s << fmt::format(
+        "  KKT residuals      primal {}, stationarity {}, complementarity {} "
+        "({} multipliers; {})\n",
+        g(r.kkt.primal), g(r.kkt.stationarity), g(r.kkt.complementarity),
+        r.kkt.multipliers, r.certified ? "certified" : "not certified");
+  }
   if (!r.status_flag.empty())
     s << "  WARNING            " << r.status_flag << "\n";
   if (!r.error.empty()) s << "  error              " << r.error << "\n";
@@ -418,9 +504,12 @@ std::string ToText(const RunResult& r) {
   s << fmt::format("  collocation_error  {}\n", g(m.collocation_error));
   s << fmt::format("  resim_error        {} (final conditions {})\n",
                    g(m.resim_error), g(m.resim_final_error));
-  s << fmt::format("  violations         bounds {}, path {}, boundary {}\n",
-                   g(m.bound_violation), g(m.path_violation),
-                   g(m.boundary_violation));
+  s << fmt::format("  continuity_gap     {}\n", g(m.continuity_gap));
+  s << fmt::format(
+      "  violations         bounds {} (between points {}), path {}, "
+      "boundary {}\n",
+      g(m.bound_violation_points), g(m.bound_violation), g(m.path_violation),
+      g(m.boundary_violation));
   s << fmt::format("  analytic errors    state {}, control {}\n",
                    g(m.state_error), g(m.control_error));
   if (!std::isnan(m.clearance_min))

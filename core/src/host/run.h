@@ -11,7 +11,9 @@
 
 #include "host/loader.h"
 #include "host/metrics.h"
+#include "host/verdict.h"
 #include "trajbench/initializer.h"
+#include "trajbench/kkt.h"
 #include "trajbench/solver.h"
 #include "trajbench/trajectory.h"
 
@@ -30,6 +32,9 @@ struct RunSpec {
   std::vector<std::string> options;
   SolveSettings settings;
   MetricOptions metric_options;
+  // tolerances.gap: a certified run further than this (relative) from the
+  // problem's reference is a local optimum. NaN: not judged.
+  double gap_tolerance = NAN;
   // When the initializer fails: false (default) ends the run with status
   // error; true solves from the problem's default guess instead, and the
   // run records init_status "fallback".
@@ -37,9 +42,11 @@ struct RunSpec {
 };
 
 struct Timing {
-  double setup = 0;     // Creating the plugins and transcribing, seconds.
-  double init = 0;      // The initializer.
-  double solve = 0;     // Wall time of the solver's Solve call.
+  double setup = 0;  // Creating the plugins and transcribing, seconds.
+  double init = 0;   // The initializer.
+  double solve = 0;  // Wall time of the solver's Solve call.
+  // CPU time (user + system, every thread of the process) of the same call.
+  double solve_cpu = 0;
   double callback = 0;  // Inside NLP evaluations during the solve.
   double solver = 0;    // solve - callback: the solver's own time.
 };
@@ -59,6 +66,15 @@ struct RunResult {
   std::string status_flag;
   double objective = NAN;  // f at the returned point, evaluated by the harness.
   Metrics metrics;
+  // The KKT residuals at the returned point, by the host (kkt.h), and
+  // whether they are within tolerance (kCertificateSlack).
+  KktResiduals kkt;
+  bool certified = false;
+  // The one verdict (verdict.h).
+  Verdict verdict = Verdict::kFailed;
+  // The problem's reference: objective, kind, source, tolerance; null if it
+  // has none.
+  nlohmann::json reference;
   int iterations = 0;
   Timing timing;
   EvalCounts evaluations;
@@ -68,7 +84,12 @@ struct RunResult {
   std::map<std::string, std::map<std::string, std::string>> options;
   std::vector<std::pair<std::string, std::string>> solver_settings;
   nlohmann::json plugins;  // kind, name, version, backend, path of each.
-  Trajectory trajectory;   // The solution, with its interpolant.
+  // The BLAS and LAPACK libraries loaded and the thread settings
+  // (host::LinearAlgebra()), and the 1-minute load average when the run
+  // started.
+  nlohmann::json linear_algebra;
+  double load_average = NAN;
+  Trajectory trajectory;  // The solution, with its interpolant.
   // The initial guess: "ok", "failed" (the run ends) or "fallback" (it went
   // on from the problem's default guess); the initializer's reason; what the
   // initializer reported; and the harness's own metrics of the guess it

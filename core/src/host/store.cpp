@@ -8,14 +8,16 @@
 #include <ctime>
 #include <functional>
 #include <limits>
+#include <tuple>
 
 #include "host/provenance.h"
+#include "host/verdict.h"
 
 namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -207,20 +209,67 @@ const std::vector<ColumnDef>& ColumnDefs() {
          [](const Cell& c) { return c.memory_limit_mb; });
     cell("objective_tolerance", "REAL",
          [](const Cell& c) { return c.objective_tolerance; });
+    cell("continuity_tolerance", "REAL",
+         [](const Cell& c) { return c.continuity_tolerance; });
+    cell("resimulation_tolerance", "REAL",
+         [](const Cell& c) { return c.resimulation_tolerance; });
+    cell("gap_tolerance", "REAL", [](const Cell& c) -> nlohmann::json {
+      if (std::isnan(c.gap_tolerance)) return nullptr;
+      return c.gap_tolerance;
+    });
     text("status");
+    // The verdict (verdict.h) as the worker judged it; a result the runner
+    // made itself (timeout, crash, skip) is judged from its status alone.
+    auto verdict = [](const Outcome& o) -> std::string {
+      auto it = o.result.find("verdict");
+      if (it != o.result.end() && it->is_string()) return *it;
+      const std::string status = o.result.value("status", "");
+      VerdictInputs in;
+      in.status = status;
+      return std::string(VerdictName(JudgeRun(in)));
+    };
+    d.push_back({{"verdict", "TEXT"},
+                 [verdict](const Outcome& o, int) { return verdict(o); }});
+    d.push_back({{"success", "INTEGER"}, [verdict](const Outcome& o, int) {
+                   return verdict(o) == VerdictName(Verdict::kSuccess) ? 1 : 0;
+                 }});
     fig("native_status", "INTEGER");
     text("native_message");
     text("status_flag");
     text("error");
     text("metric_error");
     fig("feasible", "INTEGER");
+    text("infeasible_parts");
+    fig("certified", "INTEGER");
+    for (const char* m :
+         {"kkt_primal", "kkt_stationarity", "kkt_complementarity"}) {
+      fig(m, "REAL");
+    }
+    text("kkt_multipliers");
+    text("kkt_error");
     for (const char* m :
          {"objective", "objective_true", "objective_gap", "defect_max",
           "dense_defect_max", "collocation_error", "resim_error",
-          "resim_final_error", "bound_violation", "path_violation",
-          "clearance_min", "boundary_violation", "state_error",
-          "control_error"}) {
+          "resim_final_error", "continuity_gap", "bound_violation_points",
+          "bound_violation", "path_violation", "clearance_min",
+          "boundary_violation", "state_error", "control_error"}) {
       fig(m, "REAL");
+    }
+    for (auto [col, key, type] :
+         std::vector<std::tuple<const char*, const char*, const char*>>{
+             {"reference_objective", "objective", "REAL"},
+             {"reference_kind", "kind", "TEXT"},
+             {"reference_source", "source", "TEXT"},
+             {"reference_tolerance", "tolerance", "REAL"}}) {
+      const bool is_text = std::string(type) == "TEXT";
+      d.push_back({{col, type},
+                   [key, is_text](const Outcome& o, int) -> nlohmann::json {
+                     if (!is_text) return Sub(o.result, "reference", key);
+                     auto it = o.result.find("reference");
+                     if (it == o.result.end() || !it->is_object())
+                       return nullptr;
+                     return it->value(key, "");
+                   }});
     }
     // The initial guess: its status, the harness's metrics of it, and the
     // initializer's own report (JSON).
@@ -255,7 +304,7 @@ const std::vector<ColumnDef>& ColumnDefs() {
          }});
     fig("iterations", "INTEGER");
     for (const char* m : {"setup_time", "init_time", "solve_time",
-                          "callback_time", "solver_time"}) {
+                          "solve_cpu_time", "callback_time", "solver_time"}) {
       fig(m, "REAL");
     }
     for (auto [col, key] : std::vector<std::pair<const char*, const char*>>{
@@ -277,17 +326,22 @@ const std::vector<ColumnDef>& ColumnDefs() {
                      return Sub(o.result, "nlp", key);
                    }});
     }
-    for (const char* j : {"options", "solver_settings", "plugins"}) {
+    for (const char* j :
+         {"options", "solver_settings", "plugins", "linear_algebra"}) {
       d.push_back(
           {{j == std::string("options") ? "resolved_options" : j, "TEXT"},
            [j](const Outcome& o, int) -> nlohmann::json {
              auto it = o.result.find(j);
-             if (it == o.result.end()) return nullptr;
+             if (it == o.result.end() || it->is_null()) return nullptr;
              return it->dump();
            }});
     }
+    cell("threads", "INTEGER", [](const Cell& c) { return c.threads; });
+    fig("load_average", "REAL");
     d.push_back({{"wall_time", "REAL"},
                  [](const Outcome& o, int) { return o.wall_time; }});
+    d.push_back({{"cpu_time", "REAL"},
+                 [](const Outcome& o, int) { return o.cpu_time; }});
     d.push_back(
         {{"exit_code", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
            if (o.exit_code < 0) return nullptr;
@@ -300,6 +354,8 @@ const std::vector<ColumnDef>& ColumnDefs() {
          }});
     d.push_back({{"stderr_tail", "TEXT"},
                  [](const Outcome& o, int) { return o.stderr_tail; }});
+    d.push_back({{"stdout_tail", "TEXT"},
+                 [](const Outcome& o, int) { return o.stdout_tail; }});
     d.push_back(
         {{"jobs", "INTEGER"}, [](const Outcome&, int jobs) { return jobs; }});
     // Timings taken while other workers ran on the same machine.

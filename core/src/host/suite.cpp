@@ -6,10 +6,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -84,6 +87,11 @@ class Reader {
     if (s.empty() || *end != '\0') {
       Fail(n.Mark(), key, fmt::format("expected a number, got '{}'", s));
     }
+    // Every real a suite holds (limits, tolerances, knots) must be finite:
+    // an infinite limit or a NaN tolerance would fail every cell later.
+    if (!std::isfinite(v)) {
+      Fail(n.Mark(), key, fmt::format("expected a finite number, got '{}'", s));
+    }
     return v;
   }
   bool Bool(const YAML::Node& n, const std::string& key) const {
@@ -95,9 +103,17 @@ class Reader {
   int Int(const YAML::Node& n, const std::string& key, int min) const {
     std::string s = Scalar(n, key);
     char* end = nullptr;
-    long v = std::strtol(s.c_str(), &end, 10);
+    errno = 0;
+    long long v = std::strtoll(s.c_str(), &end, 10);
     if (s.empty() || *end != '\0') {
       Fail(n.Mark(), key, fmt::format("expected an integer, got '{}'", s));
+    }
+    // Out of range for an int: refused, never wrapped.
+    if (errno == ERANGE || v > std::numeric_limits<int>::max() ||
+        v < std::numeric_limits<int>::min()) {
+      Fail(n.Mark(), key,
+           fmt::format("'{}' is out of range (at most {})", s,
+                       std::numeric_limits<int>::max()));
     }
     if (v < min) Fail(n.Mark(), key, fmt::format("must be at least {}", min));
     return static_cast<int>(v);
@@ -227,6 +243,9 @@ RunSpec Cell::ToRunSpec() const {
   }
   spec.settings = settings;
   spec.metric_options.feasibility_tolerance = metric_feasibility_tolerance;
+  spec.metric_options.continuity_tolerance = continuity_tolerance;
+  spec.metric_options.resimulation_tolerance = resimulation_tolerance;
+  spec.gap_tolerance = gap_tolerance;
   spec.init_fallback = init_fallback;
   return spec;
 }
@@ -248,9 +267,15 @@ nlohmann::json Cell::ToJson() const {
           {"max_iterations", settings.max_iterations},
           {"solver_time_limit", settings.max_wall_time},
           {"metric_feasibility_tolerance", metric_feasibility_tolerance},
+          {"continuity_tolerance", continuity_tolerance},
+          {"resimulation_tolerance", resimulation_tolerance},
+          {"gap_tolerance", std::isnan(gap_tolerance)
+                                ? nlohmann::json(nullptr)
+                                : nlohmann::json(gap_tolerance)},
           {"time_limit", time_limit},
           {"grace", grace},
           {"memory_limit_mb", memory_limit_mb},
+          {"threads", threads},
           {"objective_tolerance", objective_tolerance},
           {"skip_reason", skip_reason}};
 }
@@ -275,9 +300,15 @@ Cell Cell::FromJson(const nlohmann::json& j) {
   c.settings.max_wall_time = j.at("solver_time_limit").get<double>();
   c.metric_feasibility_tolerance =
       j.at("metric_feasibility_tolerance").get<double>();
+  c.continuity_tolerance = j.at("continuity_tolerance").get<double>();
+  c.resimulation_tolerance = j.at("resimulation_tolerance").get<double>();
+  c.gap_tolerance = j.at("gap_tolerance").is_null()
+                        ? NAN
+                        : j.at("gap_tolerance").get<double>();
   c.time_limit = j.at("time_limit").get<double>();
   c.grace = j.at("grace").get<double>();
   c.memory_limit_mb = j.at("memory_limit_mb").get<double>();
+  c.threads = j.value("threads", 1);
   c.objective_tolerance = j.at("objective_tolerance").get<double>();
   c.skip_reason = j.at("skip_reason").get<std::string>();
   return c;
@@ -286,7 +317,7 @@ Cell Cell::FromJson(const nlohmann::json& j) {
 std::string RunKey(const Cell& c) {
   // fmt's {} for doubles is the shortest round-trip form: stable.
   std::string s = fmt::format(
-      "v1|p={}|{}|t={}|{}|s={}|{}|i={}|{}|N={}|seed={}|rep={}|opt={}|feas={}|"
+      "v2|p={}|{}|t={}|{}|s={}|{}|i={}|{}|N={}|seed={}|rep={}|opt={}|feas={}|"
       "iter={}|stl={}|mfeas={}|tl={}|mem={}",
       c.problem.name, Canonical(c.problem.options), c.transcription.name,
       Canonical(c.transcription.options), c.solver.name,
@@ -298,6 +329,10 @@ std::string RunKey(const Cell& c) {
   // Uniform grids keep the keys they always had.
   if (!c.knots.empty()) s += fmt::format("|knots={}", fmt::join(c.knots, ","));
   if (c.init_fallback) s += "|fallback=1";
+  // What judges the run (the verdict is part of its result).
+  s += fmt::format("|threads={}|cont={}|resim={}|gap={}", c.threads,
+                   c.continuity_tolerance, c.resimulation_tolerance,
+                   c.gap_tolerance);
   return Fnv1aHex(s);
 }
 
@@ -552,17 +587,19 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
         r.Bool(root["initializer_fallback"], "initializer_fallback");
   }
   if (YAML::Node l = root["limits"]) {
-    r.CheckKeys(l, "limits", {"time", "memory_mb", "grace"});
+    r.CheckKeys(l, "limits", {"time", "memory_mb", "grace", "threads"});
     if (l["time"]) proto.time_limit = r.Double(l["time"], "time");
     if (l["memory_mb"])
       proto.memory_limit_mb = r.Double(l["memory_mb"], "memory_mb");
     if (l["grace"]) proto.grace = r.Double(l["grace"], "grace");
+    if (l["threads"]) proto.threads = r.Int(l["threads"], "threads", 1);
     if (!(proto.time_limit > 0)) r.Fail(l.Mark(), "time", "must be positive");
   }
   if (YAML::Node t = root["tolerances"]) {
-    r.CheckKeys(t, "tolerances",
-                {"optimality", "feasibility", "max_iterations",
-                 "metric_feasibility", "objective", "solver_time"});
+    r.CheckKeys(
+        t, "tolerances",
+        {"optimality", "feasibility", "max_iterations", "metric_feasibility",
+         "continuity", "resimulation", "gap", "objective", "solver_time"});
     if (t["optimality"]) {
       proto.settings.optimality_tolerance =
           r.Double(t["optimality"], "optimality");
@@ -585,6 +622,14 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
     if (t["objective"]) {
       proto.objective_tolerance = r.Double(t["objective"], "objective");
     }
+    auto positive = [&](const char* key, double* into) {
+      if (!t[key]) return;
+      *into = r.Double(t[key], key);
+      if (!(*into > 0)) r.Fail(t[key].Mark(), key, "must be positive");
+    };
+    positive("continuity", &proto.continuity_tolerance);
+    positive("resimulation", &proto.resimulation_tolerance);
+    positive("gap", &proto.gap_tolerance);
   }
 
   // Exclusions: every field of an entry must match (globs).

@@ -25,9 +25,10 @@
 //   repetitions: 1                    # optional, default 1
 //   exclude:                          # optional: cells matching every field
 //     - {problem: cartpole, solver: nlopt*}   # of an entry are left out
-//   limits: {time: 60, memory_mb: 4096, grace: 2}
+//   limits: {time: 60, memory_mb: 4096, grace: 2, threads: 1}
 //   tolerances: {optimality: 1e-8, feasibility: 1e-9, max_iterations: 3000,
-//                metric_feasibility: 1e-6, objective: 1e-6}
+//                metric_feasibility: 1e-6, continuity: 1e-4,
+//                resimulation: 1e-2, gap: 1e-3, objective: 1e-6}
 //
 // Grid: an inline problem's `intervals` win, then the suite's `grids`, then
 // the set entry's `intervals`, then the problem's default grid.
@@ -75,9 +76,18 @@ struct Cell {
   bool init_fallback = false;
   SolveSettings settings;
   double metric_feasibility_tolerance = 1e-6;
+  // MetricOptions::continuity_tolerance and resimulation_tolerance
+  // (tolerances.continuity, tolerances.resimulation).
+  double continuity_tolerance = MetricOptions{}.continuity_tolerance;
+  double resimulation_tolerance = MetricOptions{}.resimulation_tolerance;
+  // RunSpec::gap_tolerance (tolerances.gap); NaN: not judged.
+  double gap_tolerance = NAN;
   double time_limit = 60;      // Wall seconds, enforced by the parent.
   double grace = 2;            // Seconds between SIGTERM and SIGKILL.
   double memory_limit_mb = 0;  // RLIMIT_AS of the worker; 0 = none.
+  // BLAS and OpenMP threads of the worker (limits.threads), pinned through
+  // the environment before its plugins load (PinLinearAlgebraThreads).
+  int threads = 1;
   // Relative objective tolerance for the CI baseline (not part of the key).
   double objective_tolerance = 1e-6;
   // Why the cell cannot run (capabilities), or empty.

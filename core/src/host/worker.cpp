@@ -17,6 +17,8 @@
 #include <new>
 #include <set>
 
+#include "host/provenance.h"
+
 namespace trajbench::host {
 namespace {
 
@@ -41,6 +43,18 @@ std::string Tail(const std::string& s) {
   return s.size() <= kStderrTail ? s : s.substr(s.size() - kStderrTail);
 }
 
+// Writes all of `text` to fd; false if it could not.
+bool WriteAll(int fd, const std::string& text) {
+  size_t off = 0;
+  while (off < text.size()) {
+    ssize_t n = write(fd, text.data() + off, text.size() - off);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    off += n;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::string SelfExecutable() {
@@ -50,12 +64,37 @@ std::string SelfExecutable() {
   return std::string(buf, n);
 }
 
+int DivertStdout() {
+  std::fflush(stdout);
+  std::cout.flush();
+  const int saved = fcntl(1, F_DUPFD_CLOEXEC, 10);
+  if (saved < 0) {
+    throw std::runtime_error(std::string("dup: ") + std::strerror(errno));
+  }
+  dup2(2, 1);
+  return saved;
+}
+
 int WorkerMain() {
   std::set_new_handler(OutOfMemory);
+  // The result channel, moved to a close-on-exec descriptor out of the
+  // plugins' way: what they start does not inherit it.
+  const int result_fd = fcntl(kResultFd, F_DUPFD_CLOEXEC, 10);
+  if (result_fd < 0) {
+    std::cerr << "trajbench worker: no result channel on file descriptor "
+              << kResultFd << " (workers are started by trajbench run)\n";
+    return 2;
+  }
+  close(kResultFd);
   nlohmann::json out;
   try {
     nlohmann::json request = nlohmann::json::parse(std::cin);
     Cell cell = Cell::FromJson(request.at("cell"));
+    // Before any plugin library loads: BLAS and OpenMP read their thread
+    // counts when they are loaded. Threaded OpenBLAS, Debian's default once
+    // it is installed, also allocates per-thread buffers that a small
+    // RLIMIT_AS cannot hold.
+    PinLinearAlgebraThreads(cell.threads);
     Registry registry;
     for (const auto& lib : request.at("libraries")) {
       registry.LoadLibrary(lib.get<std::string>());
@@ -85,7 +124,12 @@ int WorkerMain() {
   } catch (const std::exception& e) {
     out = Failure("error", std::string("worker: ") + e.what());
   }
-  std::cout << out.dump() << std::endl;
+  if (!WriteAll(result_fd, out.dump() + "\n")) {
+    std::cerr << "trajbench worker: cannot write the result: "
+              << std::strerror(errno) << "\n";
+    return 1;
+  }
+  close(result_fd);
   return 0;
 }
 
@@ -98,9 +142,9 @@ WorkerPool::~WorkerPool() { KillAll(); }
 
 void WorkerPool::Start(const Cell& cell,
                        const std::vector<std::string>& libraries) {
-  int in[2], out[2], err[2];
+  int in[2], out[2], err[2], res[2];
   if (pipe2(in, O_CLOEXEC) != 0 || pipe2(out, O_CLOEXEC) != 0 ||
-      pipe2(err, O_CLOEXEC) != 0) {
+      pipe2(err, O_CLOEXEC) != 0 || pipe2(res, O_CLOEXEC) != 0) {
     throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   }
   std::string exe = executable_;
@@ -123,6 +167,7 @@ void WorkerPool::Start(const Cell& cell,
     dup2(in[0], 0);
     dup2(out[1], 1);
     dup2(err[1], 2);
+    dup2(res[1], kResultFd);  // dup2 clears close-on-exec on the copy.
     if (cell.memory_limit_mb > 0) {
       rlimit lim;
       lim.rlim_cur = lim.rlim_max =
@@ -139,27 +184,24 @@ void WorkerPool::Start(const Cell& cell,
   close(in[0]);
   close(out[1]);
   close(err[1]);
+  close(res[1]);
   nlohmann::json request = {{"cell", cell.ToJson()},
                             {"libraries", libraries},
                             {"trajectory", store_trajectory_}};
   std::string text = request.dump() + "\n";
   // Small (a few kB): fits the pipe buffer, so this does not block. A worker
   // that died at once gives EPIPE, which Finish reports.
-  size_t off = 0;
-  while (off < text.size()) {
-    ssize_t n = write(in[1], text.data() + off, text.size() - off);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    off += n;
-  }
+  WriteAll(in[1], text);
   close(in[1]);
   fcntl(out[0], F_SETFL, O_NONBLOCK);
   fcntl(err[0], F_SETFL, O_NONBLOCK);
+  fcntl(res[0], F_SETFL, O_NONBLOCK);
   Child c;
   c.cell = cell;
   c.pid = pid;
   c.out_fd = out[0];
   c.err_fd = err[0];
+  c.res_fd = res[0];
   c.start = Clock::now();
   c.deadline = c.start + std::chrono::duration_cast<Clock::duration>(
                              std::chrono::duration<double>(cell.time_limit));
@@ -190,6 +232,7 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
   for (const Child& c : running_) {
     if (c.out_fd >= 0) fds.push_back({c.out_fd, POLLIN, 0});
     if (c.err_fd >= 0) fds.push_back({c.err_fd, POLLIN, 0});
+    if (c.res_fd >= 0) fds.push_back({c.res_fd, POLLIN, 0});
   }
   // Wake for the nearest deadline too.
   auto now = Clock::now();
@@ -210,17 +253,20 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
   now = Clock::now();
   for (size_t i = 0; i < running_.size();) {
     Child& c = running_[i];
-    if (c.out_fd >= 0 && !Drain(c.out_fd, &c.out)) {
-      close(c.out_fd);
-      c.out_fd = -1;
-    }
-    if (c.err_fd >= 0) {
-      if (!Drain(c.err_fd, &c.err)) {
-        close(c.err_fd);
-        c.err_fd = -1;
+    // The plugins' stdout and stderr: kept as tails, so that memory stays
+    // bounded however much they print.
+    for (auto [fd, text] :
+         {std::pair{&c.out_fd, &c.out}, {&c.err_fd, &c.err}}) {
+      if (*fd < 0) continue;
+      if (!Drain(*fd, text)) {
+        close(*fd);
+        *fd = -1;
       }
-      // Keep memory bounded for chatty plugins.
-      if (c.err.size() > 4 * kStderrTail) c.err = Tail(c.err);
+      if (text->size() > 4 * kStderrTail) *text = Tail(*text);
+    }
+    if (c.res_fd >= 0 && !Drain(c.res_fd, &c.res)) {
+      close(c.res_fd);
+      c.res_fd = -1;
     }
     if (!c.terminated && now >= c.deadline) {
       kill(-c.pid, SIGTERM);
@@ -232,16 +278,19 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
       c.killed = true;
     }
     int status = 0;
-    pid_t r = waitpid(c.pid, &status, WNOHANG);
+    rusage usage{};
+    pid_t r = wait4(c.pid, &status, WNOHANG, &usage);
     if (r == c.pid) {
       // Whatever the worker left in its pipes is there now; stragglers it
       // started are killed so that nothing holds the pipes open.
       kill(-c.pid, SIGKILL);
       if (c.out_fd >= 0) Drain(c.out_fd, &c.out);
       if (c.err_fd >= 0) Drain(c.err_fd, &c.err);
-      done.push_back(Finish(c, status));
-      if (c.out_fd >= 0) close(c.out_fd);
-      if (c.err_fd >= 0) close(c.err_fd);
+      if (c.res_fd >= 0) Drain(c.res_fd, &c.res);
+      done.push_back(Finish(c, status, usage));
+      for (int fd : {c.out_fd, c.err_fd, c.res_fd}) {
+        if (fd >= 0) close(fd);
+      }
       running_.erase(running_.begin() + i);
       continue;
     }
@@ -250,11 +299,14 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
   return done;
 }
 
-Outcome WorkerPool::Finish(Child& c, int status) {
+Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage) {
   Outcome o;
   o.cell = c.cell;
   o.wall_time = std::chrono::duration<double>(Clock::now() - c.start).count();
+  auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
+  o.cpu_time = seconds(usage.ru_utime) + seconds(usage.ru_stime);
   o.stderr_tail = Tail(c.err);
+  o.stdout_tail = Tail(c.out);
   if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) o.signal = WTERMSIG(status);
 
@@ -280,9 +332,16 @@ Outcome WorkerPool::Finish(Child& c, int status) {
                                               o.signal, strsignal(o.signal)));
     return o;
   }
+  if (o.exit_code == 0 && c.res.empty()) {
+    o.result = Failure(
+        "error",
+        "the worker exited with code 0 without writing its result (a plugin "
+        "that calls exit?)");
+    return o;
+  }
   if (o.exit_code == 0) {
     try {
-      o.result = nlohmann::json::parse(c.out);
+      o.result = nlohmann::json::parse(c.res);
       std::string msg =
           o.result.value("error", "") + o.result.value("native_message", "");
       // A plugin that caught std::bad_alloc itself and reported it.
@@ -308,8 +367,9 @@ void WorkerPool::KillAll() {
     kill(-c.pid, SIGKILL);
     int status;
     waitpid(c.pid, &status, 0);
-    if (c.out_fd >= 0) close(c.out_fd);
-    if (c.err_fd >= 0) close(c.err_fd);
+    for (int fd : {c.out_fd, c.err_fd, c.res_fd}) {
+      if (fd >= 0) close(fd);
+    }
   }
   running_.clear();
 }

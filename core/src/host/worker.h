@@ -4,8 +4,12 @@
 // Protocol. The parent writes one JSON object to the worker's stdin:
 //   {"cell": Cell::ToJson(), "libraries": [plugin library paths],
 //    "trajectory": true}
-// The worker loads exactly those libraries, runs RunOne and writes
-// ToJson(result) (plus "trajectory": knots, states, controls) to stdout.
+// The worker pins the BLAS and OpenMP threads to the cell's `threads`, loads
+// exactly those libraries, runs RunOne and writes ToJson(result) (plus
+// "trajectory": knots, states, controls) to its result channel, file
+// descriptor kResultFd, never to stdout: stdout and stderr belong to the
+// plugins and are kept as bounded tails. A worker that ends without writing
+// its result (a plugin that calls exit) is an error, whatever it printed.
 // The parent enforces the wall-time limit (SIGTERM to the worker's process
 // group, then SIGKILL after the grace period); the child sets RLIMIT_AS to
 // the memory limit before exec. Whatever happens to the worker becomes a
@@ -14,6 +18,7 @@
 #ifndef TRAJBENCH_HOST_WORKER_H_
 #define TRAJBENCH_HOST_WORKER_H_
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -29,6 +34,9 @@ namespace trajbench::host {
 // The worker's exit code when an allocation fails (its new-handler).
 inline constexpr int kExitOutOfMemory = 86;
 
+// The file descriptor on which a worker receives its result channel.
+inline constexpr int kResultFd = 3;
+
 // The worker side: reads the request on stdin, writes the result on stdout.
 // Returns the process exit code (0 whenever a result was written).
 int WorkerMain();
@@ -42,7 +50,10 @@ struct Outcome {
   int exit_code = -1;       // -1 if killed by a signal.
   int signal = 0;           // The signal that ended the worker, or 0.
   std::string stderr_tail;  // The last kStderrTail bytes of its stderr.
+  std::string stdout_tail;  // The same of its stdout (the plugins' prints).
   double wall_time = 0;     // Seconds from fork to reaping.
+  // User plus system CPU seconds of the worker process (its rusage).
+  double cpu_time = 0;
 };
 
 inline constexpr size_t kStderrTail = 4000;
@@ -74,13 +85,13 @@ class WorkerPool {
   struct Child {
     Cell cell;
     pid_t pid = -1;
-    int out_fd = -1, err_fd = -1;
-    std::string out, err;
+    int out_fd = -1, err_fd = -1, res_fd = -1;
+    std::string out, err, res;
     Clock::time_point start, deadline, kill_at;
     bool terminated = false;  // SIGTERM sent at the deadline.
     bool killed = false;      // SIGKILL sent after the grace period.
   };
-  Outcome Finish(Child& child, int wait_status);
+  Outcome Finish(Child& child, int wait_status, const rusage& usage);
 
   std::string executable_;
   int jobs_;
@@ -90,6 +101,12 @@ class WorkerPool {
 
 // The path of the running executable (/proc/self/exe).
 std::string SelfExecutable();
+
+// Points this process's stdout at its stderr, so that whatever plugins
+// print cannot mix with a machine-readable output, and returns a descriptor
+// (close-on-exec) on the original stdout for that output. For
+// `trajbench solve --json`.
+int DivertStdout();
 
 }  // namespace trajbench::host
 

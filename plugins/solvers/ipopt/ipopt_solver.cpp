@@ -114,11 +114,15 @@ class Adapter final : public Ipopt::TNLP {
   }
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x,
-                         const Number*, const Number*, Index, const Number*,
-                         const Number*, Number obj,
+                         const Number* z_l, const Number* z_u, Index m,
+                         const Number*, const Number* lambda, Number obj,
                          const Ipopt::IpoptData* data,
                          Ipopt::IpoptCalculatedQuantities*) override {
     result_->z.assign(x, x + n);
+    // Ipopt's convention is kkt.h's: grad f + J^T lambda - z_L + z_U = 0.
+    result_->multipliers.constraints.assign(lambda, lambda + m);
+    result_->multipliers.lower.assign(z_l, z_l + n);
+    result_->multipliers.upper.assign(z_u, z_u + n);
     result_->objective = obj;
     if (data != nullptr) result_->iterations = data->iter_count();
   }

@@ -191,56 +191,12 @@ class Adapter {
     return std::max(v, Violation());
   }
 
-  // An estimate of the scaled dual infeasibility at z, since NLopt returns
-  // no multipliers: the least-squares multipliers of the active
-  // constraints (equalities, and inequality sides within `active_tol`),
-  //   lambda = argmin || (grad f + J_A^T lambda)_F ||_2,
-  // over the free variables F (not within active_tol of a bound, whose
-  // multipliers would absorb their components), then
-  // || (grad f + J_A^T lambda)_F ||_inf / s_d with Ipopt's scaling s_d =
-  // max(100, ||lambda||_1 / m) / 100 (Waechter and Biegler 2006, eq. (5)).
-  // The multipliers' signs are not checked. NaN if z cannot be evaluated.
+  // The scaled dual infeasibility at z, since NLopt returns no multipliers:
+  // the SDK's KKT residuals with least-squares multipliers over the set
+  // active within `active_tol` (kkt.h), the measure the harness applies to
+  // every run. NaN if z cannot be evaluated.
   double EstimateDual(const double* z, double active_tol) {
-    const int n = dims_.n;
-    if (nlp_.EvalGradF(z, grad_.data()) != EvalStatus::kOk) return NAN;
-    if (dims_.m > 0 && (nlp_.EvalG(z, g_.data()) != EvalStatus::kOk ||
-                        nlp_.EvalJacobian(z, jac_.data()) != EvalStatus::kOk)) {
-      return NAN;
-    }
-    std::vector<int> free;
-    for (int j = 0; j < n; ++j) {
-      const double tol_j = active_tol * std::max(1.0, std::abs(z[j]));
-      if (z[j] - z_l_[j] > tol_j && z_u_[j] - z[j] > tol_j) free.push_back(j);
-    }
-    std::vector<int> col_of(n, -1);
-    for (size_t k = 0; k < free.size(); ++k) col_of[free[k]] = int(k);
-    std::vector<int> active;
-    for (int i = 0; i < dims_.m; ++i) {
-      const double tol_i = active_tol * std::max(1.0, std::abs(g_[i]));
-      if (g_l_[i] == g_u_[i] || std::abs(g_[i] - g_u_[i]) <= tol_i ||
-          std::abs(g_[i] - g_l_[i]) <= tol_i) {
-        active.push_back(i);
-      }
-    }
-    std::vector<int> a_of(dims_.m, -1);
-    for (size_t k = 0; k < active.size(); ++k) a_of[active[k]] = int(k);
-    Eigen::VectorXd rhs(free.size());
-    for (size_t k = 0; k < free.size(); ++k) rhs[k] = -grad_[free[k]];
-    Eigen::VectorXd residual = -rhs;
-    Eigen::VectorXd lambda;
-    if (!active.empty() && !free.empty()) {
-      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(free.size(), active.size());
-      for (int k = 0; k < dims_.nnz_jac; ++k) {
-        const int r = a_of[rows_[k]], c = col_of[cols_[k]];
-        if (r >= 0 && c >= 0) a(c, r) += jac_[k];
-      }
-      lambda = a.colPivHouseholderQr().solve(rhs);
-      residual = a * lambda - rhs;
-    }
-    const double s_d =
-        active.empty() ? 1.0
-                       : std::max(100.0, lambda.lpNorm<1>() / dims_.m) / 100.0;
-    return free.empty() ? 0.0 : residual.lpNorm<Eigen::Infinity>() / s_d;
+    return trajbench::ComputeKkt(nlp_, z, nullptr, active_tol).stationarity;
   }
 
  private:

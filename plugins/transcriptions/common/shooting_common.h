@@ -87,7 +87,8 @@ inline void AppendSegment(const SegmentOutput& seg, const double* ua,
 // Sets the interpolants of the integrator's steps and x' = f at the knots:
 // cubic Hermite for the methods of order >= 2, linear (the Euler polygon)
 // otherwise. The dynamics hold by integration: there are no constraint
-// times of the dynamics (continuity is measured by resim_error).
+// times of the dynamics (the harness judges continuity at the joints by
+// its continuity_gap, and the whole by resim_error).
 inline EvalStatus FinishStepTrajectory(const Problem& problem, Method method,
                                        Trajectory* tr, std::string* error) {
   const int nx = tr->nx, nu = tr->nu;
