@@ -24,6 +24,7 @@ install(DIRECTORY include/trajbench DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The host: plugin loader and registry, metrics, one run, JSON output.
 add_library(trajbench_host STATIC
+  src/host/compare.cpp
   src/host/convergence.cpp
   src/host/loader.cpp
   src/host/metrics.cpp
@@ -31,6 +32,7 @@ add_library(trajbench_host STATIC
   src/host/report.cpp
   src/host/run.cpp
   src/host/runner.cpp
+  src/host/stats.cpp
   src/host/store.cpp
   src/host/suite.cpp
   src/host/verdict.cpp

@@ -20,6 +20,17 @@ foreach(fault fault_solvers feasibility_solver nan_problem)
     OUTPUT_DIRECTORY ${TRAJBENCH_FAULT_PLUGIN_DIR})
 endforeach()
 
+# One solver in two builds of two versions, each in a directory of its own
+# (versioned run keys).
+foreach(v 1 2)
+  trajbench_add_plugin(test_versioned_v${v}
+    SOURCES plugins/versioned_solver.cpp
+    LIBRARIES trajbench_warnings
+    OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests/versioned_v${v})
+  target_compile_definitions(test_versioned_v${v} PRIVATE
+    TRAJBENCH_TEST_VERSION="${v}.0")
+endforeach()
+
 # Test models as a problem library of their own.
 set(TRAJBENCH_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/test_plugins)
 trajbench_add_plugin(test_problems
@@ -38,6 +49,7 @@ add_executable(trajbench_tests
   trajectory_test.cpp
   metrics_test.cpp
   kkt_test.cpp
+  stats_test.cpp
   transcription_conformance_test.cpp
   free_final_time_test.cpp
   convergence_test.cpp

@@ -13,6 +13,7 @@ failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 ok() { echo "ok: $*"; }
 q() { sqlite3 "$1" "$2"; }
+export TRAJBENCH=$bin  # scripts/baseline calls trajbench compare.
 
 # 1. Faults: a row for each with the right status; the other runs finish.
 "$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
@@ -37,8 +38,9 @@ out=$(q "$tmp/faults.db" "SELECT stdout_tail FROM runs WHERE solver = 'chatty-so
 msg=$(q "$tmp/faults.db" "SELECT error FROM runs WHERE solver = 'exit-solver'")
 [[ "$msg" == *"without writing its result"* ]] && ok "exit without a result is an error" || fail "exit-solver error: '$msg'"
 # Workers run with BLAS and OpenMP pinned to one thread, recorded with the
-# libraries loaded.
-pin=$(q "$tmp/faults.db" "SELECT threads || ' ' || json_extract(linear_algebra, '$.threads.OPENBLAS_NUM_THREADS') || ' ' || json_extract(linear_algebra, '$.threads.OMP_NUM_THREADS') || ' ' || json_array_length(linear_algebra, '$.blas') FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
+# libraries loaded (one or more: OpenBLAS maps libblas.so.3 and its own
+# libopenblas).
+pin=$(q "$tmp/faults.db" "SELECT threads || ' ' || json_extract(linear_algebra, '$.threads.OPENBLAS_NUM_THREADS') || ' ' || json_extract(linear_algebra, '$.threads.OMP_NUM_THREADS') || ' ' || (json_array_length(linear_algebra, '$.blas') >= 1) FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
 [ "$pin" = "1 1 1 1" ] && ok "threads pinned and recorded" || fail "threads/BLAS record: '$pin'"
 cpu=$(q "$tmp/faults.db" "SELECT cpu_time > 0 AND solve_cpu_time >= 0 AND load_average >= 0 FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
 [ "$cpu" = 1 ] && ok "CPU time and load recorded" || fail "cpu_time/solve_cpu_time/load_average: '$cpu'"
@@ -111,6 +113,44 @@ assert r["status"] == "iteration_limit", r["status"]
 assert r["verdict"] == "failed" and r["success"] is False, r["verdict"]
 assert r["feasible"] is False and r["infeasible_parts"].split(",")[0] == "dynamics", r["infeasible_parts"]
 assert r["defect_max"] is None and r["continuity_gap"] > 1e-4, r["continuity_gap"]
+PY
+
+# 1d. Versioned run keys: the same solver rebuilt (another version, another
+# library) makes new keys for exactly its cells; the database keeps both.
+v1=$build/tests/versioned_v1 v2=$build/tests/versioned_v2
+"$bin" run "$src/tests/suites/versioned.yaml" --plugin-dir "$v1" --db "$tmp/ver.db" >/dev/null 2>&1 || fail "versioned suite v1 exited $?"
+"$bin" run "$src/tests/suites/versioned.yaml" --plugin-dir "$v1" --db "$tmp/ver.db" --resume >/dev/null 2>&1
+same=$(q "$tmp/ver.db" "SELECT COUNT(*) FROM runs WHERE experiment_id = 2")
+"$bin" run "$src/tests/suites/versioned.yaml" --plugin-dir "$v2" --db "$tmp/ver.db" --resume >/dev/null 2>&1 || fail "versioned suite v2 exited $?"
+rerun=$(q "$tmp/ver.db" "SELECT solver || ':' || problem FROM runs WHERE experiment_id = 3 ORDER BY problem" | tr '\n' ' ')
+builds=$(q "$tmp/ver.db" "SELECT COUNT(DISTINCT build) FROM runs WHERE solver = 'versioned-solver' AND problem = 'lqr-scalar'")
+ver=$(q "$tmp/ver.db" "SELECT group_concat(json_extract(plugins, '\$[2].version'), ' ') FROM (SELECT plugins FROM runs WHERE solver = 'versioned-solver' AND problem = 'lqr-scalar' ORDER BY experiment_id)")
+if [ "$same" = 0 ] && [ "$rerun" = "versioned-solver:double-integrator versioned-solver:lqr-scalar " ] && [ "$builds" = 2 ] && [ "$ver" = "1.0 2.0" ]; then
+  ok "a rebuilt plugin: --resume reran exactly its 2 cells, both builds kept"
+else
+  fail "versioned keys: same build reran $same, rebuilt reran '$rerun', $builds builds, versions '$ver'"
+fi
+rm -f "$tmp/ver1.db" "$tmp/ver2.db" "$tmp/ver12.db"
+"$bin" run "$src/tests/suites/versioned.yaml" --plugin-dir "$v1" --db "$tmp/ver1.db" >/dev/null 2>&1
+"$bin" run "$src/tests/suites/versioned.yaml" --plugin-dir "$v2" --db "$tmp/ver2.db" \
+  --filter solver=versioned-solver >/dev/null 2>&1
+"$bin" merge "$tmp/ver12.db" "$tmp/ver1.db" "$tmp/ver2.db" >/dev/null 2>"$tmp/merge.err"
+n=$(q "$tmp/ver12.db" "SELECT COUNT(*) FROM runs")
+grep -q "2 run(s) of $tmp/ver2.db are cells already present from another build" "$tmp/merge.err" && [ "$n" = 6 ] &&
+  ok "merge keeps two builds' rows apart and says so" || fail "merge of two builds: $n rows, $(cat "$tmp/merge.err")"
+"$bin" compare "$tmp/ver1.db" "$tmp/ver2.db" --format json >"$tmp/ver.json"
+python3 - "$tmp/ver.json" <<'PY' && ok "compare of the two builds lists the rebuilt plugin's cells" || fail "compare of two builds: $(head -c 300 "$tmp/ver.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+cells = {c["cell"]: c for c in r["cells"]}
+rebuilt = sorted(n for n, c in cells.items() if c["rebuilt"])
+assert len(cells) == 4 and len(rebuilt) == 2, sorted(cells)
+# ver2.db ran only the rebuilt solver: Ipopt's cells are "not in B".
+assert r["regressions"] == 2, r["regressions"]
+assert all("versioned-solver" in n for n in rebuilt), rebuilt
+for n in rebuilt:
+    assert cells[n]["rebuilt"][0].startswith("versioned-solver: 1.0#"), cells[n]["rebuilt"]
+    assert "-> 2.0#" in cells[n]["rebuilt"][0], cells[n]["rebuilt"]
 PY
 
 # 2. SIGKILL in the middle of a suite: every finished run is kept, and
@@ -273,6 +313,64 @@ python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'
   ok "json report" || fail "json report"
 [ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
 
+# 7b. report and merge on what is not a results database: exit 2 with the
+# name, and nothing created; report reads a database it cannot write.
+"$bin" report "$tmp/missing.db" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && [ ! -e "$tmp/missing.db" ] && grep -q "no such database '$tmp/missing.db'" "$tmp/miss.out" &&
+  ok "report of a missing database: exit 2, nothing created" || fail "report missing.db: rc $rc, $(cat "$tmp/miss.out")"
+echo "not a database" >"$tmp/text.db"
+"$bin" report "$tmp/text.db" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && grep -q "'$tmp/text.db' is not a trajbench results database" "$tmp/miss.out" && [ "$(cat "$tmp/text.db")" = "not a database" ] &&
+  ok "report of a text file: exit 2, file untouched" || fail "report text.db: rc $rc, $(cat "$tmp/miss.out")"
+sqlite3 "$tmp/other.db" "CREATE TABLE t (x)"
+"$bin" report "$tmp/other.db" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && [ "$(sqlite3 "$tmp/other.db" "SELECT COUNT(*) FROM sqlite_master")" = 1 ] &&
+  ok "report of a foreign SQLite file: exit 2, no schema written" || fail "report other.db: rc $rc, $(cat "$tmp/miss.out")"
+"$bin" merge "$tmp/merged-none.db" "$tmp/all.db" "$tmp/missing.db" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && [ ! -e "$tmp/merged-none.db" ] && grep -q "no such database '$tmp/missing.db'" "$tmp/miss.out" &&
+  ok "merge with a missing input: exit 2, no output" || fail "merge missing input: rc $rc, $(cat "$tmp/miss.out")"
+"$bin" report "file:$tmp/all.db?mode=memory" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && grep -q "give a file path" "$tmp/miss.out" && ok "URI databases refused" || fail "URI database: rc $rc"
+cp "$tmp/all.db" "$tmp/ro.db" && chmod 444 "$tmp/ro.db"
+"$bin" report "$tmp/ro.db" --out "$tmp/ro.md" && grep -q "Summary per method" "$tmp/ro.md" &&
+  ok "report reads a read-only database" || fail "report of a read-only database"
+
+# 7c. compare: one method's cells made slower by 1 s in a copy of a run with
+# 5 repetitions (the samples then separate: exact Mann-Whitney p = 2/252)
+# are significant, the untouched ones are not; no regression.
+"$bin" run "$src/tests/suites/compare_base.yaml" --filter 'problem=double-integrator*' \
+  --db "$tmp/cmpA.db" --no-trajectories >/dev/null 2>&1 || fail "compare suite exited $?"
+cp "$tmp/cmpA.db" "$tmp/cmpB.db"
+q "$tmp/cmpB.db" "UPDATE runs SET solve_time = solve_time + 1, solve_cpu_time = solve_cpu_time + 1 WHERE solver_label = 'ipopt'"
+"$bin" compare "$tmp/cmpA.db" "$tmp/cmpB.db" --format json --fail-on regression >"$tmp/cmp.json" ||
+  fail "compare --fail-on regression exited $? without a regression"
+python3 - "$tmp/cmp.json" <<'PY' && ok "compare: slowed cells significant, the others not" || fail "compare flags: $(head -c 400 "$tmp/cmp.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+cells = r["cells"]
+assert len(cells) == 4 and r["regressions"] == 0, (len(cells), r["regressions"])
+for c in cells:
+    slowed = "/ipopt/" in c["method"]
+    assert c["repetitions"] == [5, 5]
+    assert c["significant"] == slowed, c
+    if slowed:
+        assert c["time_ratio"] > 2 and abs(c["mann_whitney_p"] - 2 / 252) < 1e-12, c
+        assert c["time_ratio_interval"][0] > 1, c
+    else:
+        assert c["time_ratio"] == 1 and c["mann_whitney_p"] == 1, c
+m = {x["method"]: x for x in r["methods"]}
+assert m["hermite-simpson/ipopt/linear"]["significantly_slower"] == 2
+assert m["hermite-simpson/ipopt-same/linear"]["significantly_slower"] == 0
+PY
+"$bin" compare "$tmp/cmpA.db" "$tmp/cmpB.db" --format csv >"$tmp/cmp.csv" && [ "$(wc -l <"$tmp/cmp.csv")" = 5 ] &&
+  "$bin" compare "$tmp/cmpA.db" "$tmp/cmpB.db" >"$tmp/cmp.md" && grep -q "## Per method" "$tmp/cmp.md" &&
+  ok "compare: csv and markdown" || fail "compare csv/md"
+"$bin" compare "$tmp/cmpA.db" "$tmp/missing.db" >"$tmp/miss.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && [ ! -e "$tmp/missing.db" ] && ok "compare of a missing database: exit 2, nothing created" || fail "compare missing: rc $rc"
+# Repetitions in the report: medians with intervals and CPU time.
+"$bin" report "$tmp/cmpA.db" >"$tmp/cmpA.md" && grep -q "### Repetitions" "$tmp/cmpA.md" && grep -q "93.8%" "$tmp/cmpA.md" &&
+  ok "report aggregates repetitions" || fail "report repetitions: $(grep -A3 Repetitions "$tmp/cmpA.md" | head -5)"
+
 # 8. The CI baseline: identical results pass; a lost solve, a moved
 # objective, a feasibility flip and solved -> acceptable fail.
 "$src/scripts/baseline" write "$tmp/all.db" "$tmp/baseline.json" >/dev/null
@@ -306,7 +404,7 @@ PY
 if "$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >"$tmp/bl.out"; then
   fail "baseline: a moved objective passed"
 else
-  grep -q "REGRESSIONS" "$tmp/bl.out" && ok "baseline: a moved objective fails" ||
+  grep -q "objective .* (tolerance" "$tmp/bl.out" && ok "baseline: a moved objective fails" ||
     fail "baseline output: $(cat "$tmp/bl.out")"
 fi
 sqlite3 "$tmp/all.db" "UPDATE runs SET status = 'iteration_limit' WHERE rowid = 2"

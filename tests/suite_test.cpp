@@ -183,6 +183,25 @@ TEST(SuiteTest, OversizedIntegersAndNonFiniteRealsAreRefused) {
                    {"key 'threads'", "must be at least 1"});
 }
 
+// Two variants under one label would collide in every table: refused with
+// the line of each.
+TEST(SuiteTest, DuplicateLabelsAreRefusedWithBothLines) {
+  ExpectSuiteError(
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers:\n"
+      "  - {name: ipopt, label: fast}\n"
+      "  - {name: ipopt, label: fast, options: {mu_strategy: adaptive}}\n",
+      5, {"key 'solvers'", "label 'fast' is already used at line 4"});
+  ExpectSuiteError(
+      "problems:\n"
+      "  - {problem: double-integrator, label: di}\n"
+      "  - {problem: double-integrator, label: di, params: {distance: 2}}\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n",
+      3, {"key 'problems'", "label 'di' is already used at line 2"});
+}
+
 // The thread count and what judges a run (continuity, re-simulation and gap
 // tolerances) reach the cell, its worker copy and its run spec, and are
 // part of the key.

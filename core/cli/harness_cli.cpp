@@ -3,6 +3,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "host/compare.h"
 #include "host/loader.h"
 #include "host/report.h"
 #include "host/runner.h"
@@ -17,11 +18,14 @@ struct HarnessCommands::State {
   CLI::App* worker = nullptr;
   CLI::App* merge = nullptr;
   CLI::App* report = nullptr;
+  CLI::App* compare = nullptr;
   host::RunOptions run_options;
   bool no_trajectories = false;
   std::string merge_out;
   std::vector<std::string> merge_in;
   std::string report_db, report_format = "md", report_out;
+  std::string compare_a, compare_b, compare_format = "md", compare_out,
+                                    compare_fail_on;
 };
 
 HarnessCommands::HarnessCommands(CLI::App& app,
@@ -64,6 +68,21 @@ HarnessCommands::HarnessCommands(CLI::App& app,
       ->add_option("--format", s_->report_format, "md, csv, json or latex")
       ->check(CLI::IsMember({"md", "csv", "json", "latex"}));
   s_->report->add_option("--out", s_->report_out, "Write to this file");
+
+  s_->compare = app.add_subcommand(
+      "compare", "Compare two results (databases or baseline files)");
+  s_->compare->add_option("a", s_->compare_a, "A: database or baseline.json")
+      ->required();
+  s_->compare->add_option("b", s_->compare_b, "B: database or baseline.json")
+      ->required();
+  s_->compare->add_option("--format", s_->compare_format, "md, csv or json")
+      ->check(CLI::IsMember({"md", "csv", "json"}));
+  s_->compare->add_option("--out", s_->compare_out, "Write to this file");
+  s_->compare
+      ->add_option("--fail-on", s_->compare_fail_on,
+                   "regression: exit 1 if B regresses on A "
+                   "(core/src/host/compare.h)")
+      ->check(CLI::IsMember({"regression"}));
 }
 
 std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
@@ -82,18 +101,34 @@ std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
     if (s_->merge->parsed()) {
       return host::MergeDatabases(s_->merge_out, s_->merge_in);
     }
+    // Prints or writes a command's text output; false if it cannot.
+    auto emit = [](const std::string& text, const std::string& path,
+                   const char* command) {
+      if (path.empty()) {
+        std::cout << text;
+        return true;
+      }
+      std::ofstream out(path);
+      out << text;
+      if (!out) {
+        std::cerr << "trajbench " << command << ": cannot write " << path
+                  << "\n";
+        return false;
+      }
+      return true;
+    };
     if (s_->report->parsed()) {
       std::string text = host::Report(s_->report_db, s_->report_format);
-      if (s_->report_out.empty()) {
-        std::cout << text;
-      } else {
-        std::ofstream out(s_->report_out);
-        out << text;
-        if (!out) {
-          std::cerr << "trajbench report: cannot write " << s_->report_out
-                    << "\n";
-          return 1;
-        }
+      return emit(text, s_->report_out, "report") ? 0 : 1;
+    }
+    if (s_->compare->parsed()) {
+      host::CompareResult r =
+          host::Compare(s_->compare_a, s_->compare_b, s_->compare_format);
+      if (!emit(r.text, s_->compare_out, "compare")) return 1;
+      if (s_->compare_fail_on == "regression" && r.regressions > 0) {
+        std::cerr << "trajbench compare: " << r.regressions
+                  << " cell(s) regressed\n";
+        return 1;
       }
       return 0;
     }

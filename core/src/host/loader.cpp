@@ -1,12 +1,15 @@
 #include "host/loader.h"
 
 #include <dlfcn.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace trajbench::host {
@@ -50,6 +53,23 @@ OptionSpec FromC(const TrajbenchOptionSpecC& c) {
 std::string Str(const char* s) { return s ? s : ""; }
 
 }  // namespace
+
+std::string Fnv1aHex(const std::string& data) {
+  uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : data) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::string FileDigest(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::string bytes((std::istreambuf_iterator<char>(in)),
+                    std::istreambuf_iterator<char>());
+  return Fnv1aHex(bytes);
+}
 
 std::string ExecutableDirectory() {
   std::error_code ec;
@@ -144,9 +164,13 @@ void Registry::LoadLibrary(const std::string& path) {
     failures_.push_back({path, "the library declares no plugins"});
     return;
   }
+  // The build's identity: two builds of one plugin differ in their bytes
+  // even where they share a name and a version.
+  const std::string build_id = FileDigest(path);
   for (uint32_t i = 0; i < d->num_entries; ++i) {
     const TrajbenchPluginEntryC& e = d->entries[i];
     PluginRecord r;
+    r.build_id = build_id;
     r.kind = static_cast<PluginKind>(e.kind);
     r.name = Str(e.name);
     r.version = Str(e.version);

@@ -51,6 +51,8 @@ struct PluginRecord {
   std::vector<OptionSpec> options;
   bool accepts_extra_options = false;
   std::string path;  // The library file.
+  // 16 hex digits: FNV-1a of the library file's bytes (FileDigest).
+  std::string build_id;
   std::shared_ptr<Library> library;
   const TrajbenchPluginEntryC* entry = nullptr;
 };
@@ -120,6 +122,11 @@ class Registry {
 
 // The directory of the running executable.
 std::string ExecutableDirectory();
+
+// 64-bit FNV-1a as 16 hex digits.
+std::string Fnv1aHex(const std::string& data);
+// Fnv1aHex of a file's bytes, or empty if it cannot be read.
+std::string FileDigest(const std::string& path);
 
 }  // namespace trajbench::host
 

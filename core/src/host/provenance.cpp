@@ -12,6 +12,7 @@
 #include <set>
 #include <string>
 
+#include "host/loader.h"
 #include "trajbench/plugin.h"
 
 namespace trajbench::host {
@@ -55,6 +56,7 @@ const nlohmann::json& Provenance() {
     j["build_tag"] = TRAJBENCH_BUILD_TAG;
     j["trajbench_version"] = TRAJBENCH_VERSION;
     j["abi_version"] = TRAJBENCH_ABI_VERSION;
+    j["host_build"] = HostBuildId();
     std::string rev =
         Command("git -C '" TRAJBENCH_SOURCE_DIR
                 "' describe --always --dirty --abbrev=12 2>/dev/null");
@@ -108,6 +110,11 @@ nlohmann::json LinearAlgebra() {
     threads[v] = value == nullptr ? nlohmann::json(nullptr) : value;
   }
   return {{"blas", blas}, {"lapack", lapack}, {"threads", threads}};
+}
+
+const std::string& HostBuildId() {
+  static const std::string id = FileDigest("/proc/self/exe");
+  return id;
 }
 
 double LoadAverage() {

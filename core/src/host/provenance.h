@@ -29,6 +29,10 @@ void PinLinearAlgebraThreads(int threads);
 // reference BLAS and OpenBLAS are told apart. Call after the plugins loaded.
 nlohmann::json LinearAlgebra();
 
+// The identity of this executable's build: FileDigest of /proc/self/exe,
+// computed once per process.
+const std::string& HostBuildId();
+
 // The 1-minute load average of the machine, or NaN if it cannot be read.
 double LoadAverage();
 

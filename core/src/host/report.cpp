@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "host/stats.h"
 #include "host/store.h"
 
 namespace trajbench::host {
@@ -97,20 +98,6 @@ std::string Latex(const Table& t) {
   return s + "\\hline\n\\end{tabular}\n\n";
 }
 
-std::string CsvField(const std::string& f) {
-  if (f.find_first_of(",\"\n") == std::string::npos) return f;
-  std::string s = "\"";
-  for (char c : f) s += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return s + "\"";
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // N, and the explicit knots when the grid is not uniform.
 std::string GridLabel(const nlohmann::json& r) {
   const std::string knots = r.contains("knots") ? Str(r["knots"]) : "";
@@ -118,10 +105,11 @@ std::string GridLabel(const nlohmann::json& r) {
   return Str(r["intervals"]) + " " + knots;
 }
 
+// An instance of the profiles: repetitions of a cell are one instance (their
+// median), not several.
 std::string Instance(const nlohmann::json& r) {
-  return fmt::format("{}|{}|N={}|seed={}|rep={}", Str(r["problem_label"]),
-                     Str(r["problem_params"]), GridLabel(r), Str(r["seed"]),
-                     Str(r["repetition"]));
+  return fmt::format("{}|{}|N={}|seed={}", Str(r["problem_label"]),
+                     Str(r["problem_params"]), GridLabel(r), Str(r["seed"]));
 }
 
 struct Data {
@@ -162,7 +150,7 @@ std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
 }
 
 Data Collect(const std::string& db) {
-  Store store(db);
+  Store store(db, StoreMode::kReadOnly);
   Data d;
   d.runs = ReadRuns(store);
   d.experiments = Query(store,
@@ -178,16 +166,29 @@ Data Collect(const std::string& db) {
       d.methods.push_back(Str(r["method"]));
   }
   std::sort(d.methods.begin(), d.methods.end());
-  std::map<std::string, std::map<std::string, double>> time, iters;
+  // Per instance and method, the median over repetitions (a failed
+  // repetition counts as infinitely slow).
+  std::map<std::string, std::map<std::string, std::vector<double>>> times,
+      iterations;
   for (const auto& r : d.runs) {
     if (Str(r["status"]) == "skipped") continue;
     bool ok = Success(r);
-    time[Instance(r)][Str(r["method"])] = ok ? Num(r["solve_time"]) : kInf;
-    iters[Instance(r)][Str(r["method"])] =
-        ok ? std::max(1.0, Num(r["iterations"])) : kInf;
+    times[Instance(r)][Str(r["method"])].push_back(ok ? Num(r["solve_time"])
+                                                      : kInf);
+    iterations[Instance(r)][Str(r["method"])].push_back(
+        ok ? std::max(1.0, Num(r["iterations"])) : kInf);
   }
-  d.time_profile = PerformanceProfile(time);
-  d.iteration_profile = PerformanceProfile(iters);
+  auto medians = [](const auto& by_instance) {
+    std::map<std::string, std::map<std::string, double>> m;
+    for (const auto& [instance, by_method] : by_instance) {
+      for (const auto& [method, v] : by_method) {
+        m[instance][method] = Median(v);
+      }
+    }
+    return m;
+  };
+  d.time_profile = PerformanceProfile(medians(times));
+  d.iteration_profile = PerformanceProfile(medians(iterations));
   for (const std::string& m : d.methods) {
     int runs = 0, ok = 0, skipped = 0;
     std::map<std::string, int> verdicts, parts;
@@ -301,6 +302,65 @@ Table InitializerTable(const Data& d) {
   return t;
 }
 
+// Cells with repetitions, aggregated: the median solve time with its
+// interval (order statistics, stats.h), the median CPU time, and whether the
+// repetitions took the same iterations. Only when some cell has more than
+// one repetition.
+Table RepetitionTable(const Data& d) {
+  Table t;
+  std::map<std::string, std::vector<const nlohmann::json*>> groups;
+  std::vector<std::string> order;
+  for (const auto& r : d.runs) {
+    if (Str(r["status"]) == "skipped") continue;
+    const std::string key = Instance(r) + "|" + Str(r["method"]);
+    if (!groups.count(key)) order.push_back(key);
+    groups[key].push_back(&r);
+  }
+  bool any = false;
+  for (const auto& [k, g] : groups) any |= g.size() > 1;
+  if (!any) return t;
+  t.title =
+      "Repetitions (solve time: median [interval for the median from order "
+      "statistics, 95 % or, below 6 repetitions, [min, max] of coverage "
+      "1 - 2^(1-n)]; CPU: median solve CPU time, user + system)";
+  t.header = {"problem", "N",         "seed",           "method",
+              "reps",    "successes", "solve time [s]", "coverage",
+              "CPU [s]", "iterations"};
+  for (const std::string& key : order) {
+    const auto& g = groups[key];
+    std::vector<double> solve, cpu;
+    std::set<double> its;
+    int successes = 0;
+    for (const nlohmann::json* r : g) {
+      if (std::isfinite(Num((*r)["solve_time"])))
+        solve.push_back(Num((*r)["solve_time"]));
+      if (std::isfinite(Num((*r)["solve_cpu_time"])))
+        cpu.push_back(Num((*r)["solve_cpu_time"]));
+      if (!std::isnan(Num((*r)["iterations"])))
+        its.insert(Num((*r)["iterations"]));
+      successes += Success(*r);
+    }
+    const Interval i = MedianInterval(solve);
+    const nlohmann::json& first = *g.front();
+    t.rows.push_back(
+        {Str(first["problem_label"]), GridLabel(first), Str(first["seed"]),
+         Str(first["method"]), std::to_string(g.size()),
+         std::to_string(successes),
+         solve.empty()       ? "-"
+         : std::isnan(i.low) ? fmt::format("{:.4f}", Median(solve))
+                             : fmt::format("{:.4f} [{:.4f}, {:.4f}]",
+                                           Median(solve), i.low, i.high),
+         std::isnan(i.coverage) ? "-"
+                                : fmt::format("{:.1f}%", 100 * i.coverage),
+         cpu.empty() ? "-" : fmt::format("{:.4f}", Median(cpu)),
+         its.empty()       ? "-"
+         : its.size() == 1 ? fmt::format("{}", *its.begin())
+                           : fmt::format("differ: {} to {} (!)", *its.begin(),
+                                         *its.rbegin())});
+  }
+  return t;
+}
+
 std::vector<Table> Tables(const Data& d) {
   std::vector<Table> tables;
   bool with_seed = false;
@@ -364,6 +424,9 @@ std::vector<Table> Tables(const Data& d) {
          Str(m["skipped"])});
   }
   tables.push_back(std::move(s));
+  if (Table t = RepetitionTable(d); !t.rows.empty()) {
+    tables.push_back(std::move(t));
+  }
   if (Table t = InitializerTable(d); !t.rows.empty()) {
     tables.push_back(std::move(t));
   }
@@ -408,6 +471,13 @@ std::string Preamble(const Data& d, const std::string& comment) {
 }
 
 }  // namespace
+
+std::string CsvField(const std::string& f) {
+  if (f.find_first_of(",\"\n") == std::string::npos) return f;
+  std::string s = "\"";
+  for (char c : f) s += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return s + "\"";
+}
 
 const std::vector<double>& ProfileTaus() {
   static const std::vector<double> taus = {1, 1.25, 1.5, 2, 3, 5, 10, 100};

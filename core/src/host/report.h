@@ -3,10 +3,10 @@
 // iterations (Dolan & Moré 2002, "Benchmarking optimization software with
 // performance profiles", Math. Program. 91).
 //
-// Success: status solved or acceptable AND feasible as the harness measures
-// it. Shifted geometric mean of time: exp(mean(log(t + s))) - s with
-// s = kTimeShift, failed runs counted at their time limit. Profiles: for
-// each instance p (problem with its parameters, N, seed, repetition) and
+// Success: the verdict each run recorded (verdict.h). Shifted geometric mean
+// of time: exp(mean(log(t + s))) - s with s = kTimeShift, failed runs
+// counted at their time limit. Profiles: for each instance p (problem with
+// its parameters, N, seed; repetitions are one instance, their median) and
 // method m, r(p, m) = t(p, m) / min over methods of t(p, ·), infinite when m
 // failed; rho_m(tau) = share of instances with r(p, m) <= tau.
 #ifndef TRAJBENCH_HOST_REPORT_H_
@@ -35,6 +35,10 @@ struct Profile {
 };
 Profile PerformanceProfile(
     const std::map<std::string, std::map<std::string, double>>& cost);
+
+// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a
+// newline.
+std::string CsvField(const std::string& field);
 
 // Reads the database and renders a report: format md, csv, json or latex.
 // Throws std::runtime_error for an unreadable database or unknown format.

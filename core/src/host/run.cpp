@@ -185,7 +185,8 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec) {
                          {"name", role.rec->name},
                          {"version", role.rec->version},
                          {"backend_version", role.rec->backend_version},
-                         {"path", role.rec->path}});
+                         {"path", role.rec->path},
+                         {"build_id", role.rec->build_id}});
   }
 
   if (!spec.knots.empty()) {

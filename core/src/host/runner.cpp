@@ -115,7 +115,8 @@ int RunSuite(const RunOptions& opt) {
                               {"name", p.name},
                               {"version", p.version},
                               {"backend_version", p.backend_version},
-                              {"path", p.path}});
+                              {"path", p.path},
+                              {"build_id", p.build_id}});
     }
     int64_t experiment = store.BeginExperiment(info);
 
@@ -237,11 +238,23 @@ int RunSuite(const RunOptions& opt) {
 
 int MergeDatabases(const std::string& out, const std::vector<std::string>& in) {
   try {
+    // Every input is checked before the output is created or touched.
+    for (const std::string& path : in) {
+      Store input(path, StoreMode::kReadOnly);
+      input.CheckIntegrity();
+    }
     Store store(out);
     for (const std::string& path : in) {
-      store.Merge(path);
+      const int64_t other_builds = store.Merge(path);
       std::cerr << "trajbench merge: " << path << " merged into " << out
                 << "\n";
+      if (other_builds > 0) {
+        std::cerr << "trajbench merge: " << other_builds << " run(s) of "
+                  << path
+                  << " are cells already present from another build of a "
+                     "plugin or of trajbench; both kept, under their own "
+                     "keys (column build)\n";
+      }
     }
     return 0;
   } catch (const StoreError& e) {

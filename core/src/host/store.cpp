@@ -17,7 +17,7 @@ namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -337,6 +337,7 @@ const std::vector<ColumnDef>& ColumnDefs() {
            }});
     }
     cell("threads", "INTEGER", [](const Cell& c) { return c.threads; });
+    cell("build", "TEXT", [](const Cell& c) { return c.build; });
     fig("load_average", "REAL");
     d.push_back({{"wall_time", "REAL"},
                  [](const Outcome& o, int) { return o.wall_time; }});
@@ -382,8 +383,22 @@ const std::vector<RunColumn>& RunColumns() {
   return cols;
 }
 
-Store::Store(const std::string& path) : path_(path) {
-  if (sqlite3_open(path.c_str(), &db_) != SQLITE_OK) {
+Store::Store(const std::string& path, StoreMode mode) : path_(path) {
+  // SQLite would read these as an in-memory or URI database: nothing would
+  // be kept, or not where the user thinks.
+  if (path.empty() || path == ":memory:" || path.rfind("file:", 0) == 0) {
+    throw UsageError(fmt::format(
+        "database '{}': give a file path (SQLite URIs and in-memory "
+        "databases keep nothing)",
+        path));
+  }
+  const bool read_only = mode == StoreMode::kReadOnly;
+  if (read_only && access(path.c_str(), F_OK) != 0) {
+    throw UsageError(fmt::format("no such database '{}'", path));
+  }
+  const int flags = read_only ? SQLITE_OPEN_READONLY
+                              : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -391,30 +406,61 @@ Store::Store(const std::string& path) : path_(path) {
   }
   sqlite3_busy_timeout(db_, 10000);
   try {
-    Exec("PRAGMA journal_mode=WAL");
-    // NORMAL in WAL mode: a committed run survives the process being killed
-    // (only a power loss can lose the last transactions).
-    Exec("PRAGMA synchronous=NORMAL");
-    Exec(kSchema);
-    std::string cols;
-    for (const RunColumn& c : RunColumns()) {
-      cols += fmt::format("{}{} {}", cols.empty() ? "" : ", ", c.name, c.type);
+    if (read_only) {
+      // Reading the catalog fails on a file that is not a database.
+      std::vector<nlohmann::json> tables;
+      try {
+        tables = Query(*this,
+                       "SELECT name FROM sqlite_master WHERE type = 'table' "
+                       "AND name IN ('meta', 'runs', 'experiments')");
+      } catch (const StoreError& e) {
+        throw UsageError(fmt::format(
+            "'{}' is not a trajbench results database ({})", path, e.what()));
+      }
+      if (tables.size() != 3) {
+        throw UsageError(fmt::format(
+            "'{}' is not a trajbench results database (no meta, runs and "
+            "experiments tables)",
+            path));
+      }
+    } else {
+      Exec("PRAGMA journal_mode=WAL");
+      // NORMAL in WAL mode: a committed run survives the process being
+      // killed (only a power loss can lose the last transactions).
+      Exec("PRAGMA synchronous=NORMAL");
+      Exec(kSchema);
+      std::string cols;
+      for (const RunColumn& c : RunColumns()) {
+        cols +=
+            fmt::format("{}{} {}", cols.empty() ? "" : ", ", c.name, c.type);
+      }
+      Exec("CREATE TABLE IF NOT EXISTS runs (" + cols + ")");
     }
-    Exec("CREATE TABLE IF NOT EXISTS runs (" + cols + ")");
     auto v =
         Query(*this, "SELECT value FROM meta WHERE key = 'schema_version'");
-    if (v.empty()) {
+    if (v.empty() && !read_only) {
       Exec(fmt::format("INSERT INTO meta VALUES ('schema_version', '{}')",
                        kSchemaVersion));
-    } else if (v[0]["value"] != std::to_string(kSchemaVersion)) {
+    } else if (v.empty() || v[0]["value"] != std::to_string(kSchemaVersion)) {
       throw StoreError(fmt::format(
-          "database '{}' has schema version {}, this trajbench writes {}", path,
-          v[0]["value"].dump(), kSchemaVersion));
+          "database '{}' has schema version {}, this trajbench reads and "
+          "writes {}",
+          path, v.empty() ? "none" : v[0]["value"].dump(), kSchemaVersion));
     }
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;
     throw;
+  }
+}
+
+void Store::CheckIntegrity() {
+  std::vector<nlohmann::json> r = Query(*this, "PRAGMA quick_check");
+  if (r.size() != 1 || r[0].begin().value() != "ok") {
+    throw StoreError(fmt::format(
+        "database '{}' fails SQLite's integrity "
+        "check: {}",
+        path_, r.empty() ? "no answer" : r[0].begin().value().dump()));
   }
 }
 
@@ -570,13 +616,12 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
   }
 }
 
-void Store::Merge(const std::string& other) {
-  if (access(other.c_str(), R_OK) != 0) {
-    throw StoreError(fmt::format("cannot read database '{}'", other));
-  }
+int64_t Store::Merge(const std::string& other) {
+  int64_t other_builds = 0;
   {
-    // Opening checks the schema version of the input.
-    Store in(other);
+    // Opening checks that it is a trajbench database of this schema.
+    Store in(other, StoreMode::kReadOnly);
+    in.CheckIntegrity();
   }
   Statement attach(db_, "ATTACH DATABASE ? AS src");
   attach.Bind(1, other);
@@ -603,6 +648,18 @@ void Store::Merge(const std::string& other) {
           "'{}' has runs whose key is already recorded with different "
           "results:{}",
           other, keys));
+    }
+    // Rows of the same cell (by name) from another build: new keys, kept
+    // beside the others, and said.
+    for (const auto& r : Query(
+             *this,
+             "SELECT COUNT(*) AS n FROM src.runs i WHERE NOT EXISTS (SELECT 1 "
+             "FROM main.runs o WHERE o.run_key = i.run_key) AND EXISTS "
+             "(SELECT 1 FROM main.runs o WHERE o.problem_label = "
+             "i.problem_label AND o.intervals = i.intervals AND o.knots IS "
+             "i.knots AND o.method = i.method AND o.seed = i.seed AND "
+             "o.repetition = i.repetition AND o.build IS NOT i.build)")) {
+      other_builds = r["n"].get<int64_t>();
     }
     Exec("BEGIN IMMEDIATE");
     try {
@@ -652,6 +709,7 @@ void Store::Merge(const std::string& other) {
     throw;
   }
   Exec("DETACH DATABASE src");
+  return other_builds;
 }
 
 }  // namespace trajbench::host

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "host/loader.h"
 #include "host/suite.h"
 #include "host/worker.h"
 
@@ -40,11 +41,24 @@ struct RunColumn {
 };
 const std::vector<RunColumn>& RunColumns();
 
+enum class StoreMode {
+  // Creates the database and its schema if needed (run, merge's output).
+  kReadWrite,
+  // Reads an existing trajbench database and writes nothing to it (report,
+  // compare, merge's inputs).
+  kReadOnly,
+};
+
 class Store {
  public:
-  // Opens (creating if needed) the database and its schema. Throws
+  // Opens the database at `path`, a file path (SQLite URIs and ":memory:"
+  // are refused: results must persist). kReadOnly refuses, with a
+  // UsageError naming the file, a path that does not exist, a file that is
+  // not an SQLite database and a database without trajbench's tables;
+  // every mode refuses another schema version. Other failures are
   // StoreError.
-  explicit Store(const std::string& path);
+  explicit Store(const std::string& path,
+                 StoreMode mode = StoreMode::kReadWrite);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -62,7 +76,15 @@ class Store {
   // Copies every experiment and run of another database into this one.
   // A run key present in both is an error unless the rows are identical
   // (every column but experiment_id). Throws StoreError naming the keys.
-  void Merge(const std::string& other);
+  // The input is checked first (a trajbench database of this schema that
+  // passes SQLite's integrity check: CheckIntegrity). Returns how many of
+  // its runs are cells already present from another build (same problem
+  // label, grid, method, seed and repetition, another `build`): kept
+  // apart under their own keys.
+  int64_t Merge(const std::string& other);
+
+  // Throws StoreError unless SQLite's quick_check passes.
+  void CheckIntegrity();
 
   sqlite3* db() { return db_; }
   void Exec(const std::string& sql);

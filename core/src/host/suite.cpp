@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "host/provenance.h"
 #include "trajbench/transcription.h"
 
 namespace trajbench::host {
@@ -214,15 +215,6 @@ bool Glob(const std::string& pattern, const std::string& value) {
 
 }  // namespace
 
-std::string Fnv1aHex(const std::string& data) {
-  uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : data) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return fmt::format("{:016x}", h);
-}
-
 std::string Cell::Method() const {
   return transcription.label + "/" + solver.label + "/" + initializer.label;
 }
@@ -277,7 +269,8 @@ nlohmann::json Cell::ToJson() const {
           {"memory_limit_mb", memory_limit_mb},
           {"threads", threads},
           {"objective_tolerance", objective_tolerance},
-          {"skip_reason", skip_reason}};
+          {"skip_reason", skip_reason},
+          {"build", build}};
 }
 
 Cell Cell::FromJson(const nlohmann::json& j) {
@@ -311,6 +304,7 @@ Cell Cell::FromJson(const nlohmann::json& j) {
   c.threads = j.value("threads", 1);
   c.objective_tolerance = j.at("objective_tolerance").get<double>();
   c.skip_reason = j.at("skip_reason").get<std::string>();
+  c.build = j.value("build", "");
   return c;
 }
 
@@ -330,9 +324,9 @@ std::string RunKey(const Cell& c) {
   if (!c.knots.empty()) s += fmt::format("|knots={}", fmt::join(c.knots, ","));
   if (c.init_fallback) s += "|fallback=1";
   // What judges the run (the verdict is part of its result).
-  s += fmt::format("|threads={}|cont={}|resim={}|gap={}", c.threads,
+  s += fmt::format("|threads={}|cont={}|resim={}|gap={}|build={}", c.threads,
                    c.continuity_tolerance, c.resimulation_tolerance,
-                   c.gap_tolerance);
+                   c.gap_tolerance, c.build);
   return Fnv1aHex(s);
 }
 
@@ -384,11 +378,33 @@ std::vector<ProblemEntry> ReadSet(const std::string& file,
   return out;
 }
 
+// Two variants (another plugin or other options) under one label would be
+// one row in every table and one name in every comparison: refused, at the
+// second, naming the first's line.
+void CheckLabel(const Reader& r, const std::string& key,
+                const PluginChoice& first, const YAML::Mark& first_at,
+                const PluginChoice& second, const YAML::Mark& second_at) {
+  if (first.label != second.label) return;
+  auto sorted = [](OptionList o) {
+    std::sort(o.begin(), o.end());
+    return o;
+  };
+  if (first.name == second.name &&
+      sorted(first.options) == sorted(second.options)) {
+    return;
+  }
+  r.Fail(second_at, key,
+         fmt::format("label '{}' is already used at line {} for another "
+                     "variant ({}); give each variant a label of its own",
+                     second.label, first_at.line + 1, first.name));
+}
+
 std::vector<PluginChoice> ReadChoices(const Reader& r, const YAML::Node& root,
                                       const char* key, PluginKind kind,
                                       const Registry& registry, bool required,
                                       std::vector<YAML::Mark>* marks) {
   std::vector<PluginChoice> out;
+  std::vector<YAML::Mark> own_marks;  // One per entry of out.
   YAML::Node n = root[key];
   if (!n) {
     if (required) r.Fail(root.Mark(), key, "missing");
@@ -408,7 +424,11 @@ std::vector<PluginChoice> ReadChoices(const Reader& r, const YAML::Node& root,
                          c.name, known));
     }
     CheckOptions(r, at, key, *rec, c.options);
+    for (size_t i = 0; i < out.size(); ++i) {
+      CheckLabel(r, key, out[i], own_marks[i], c, at.Mark());
+    }
     out.push_back(c);
+    own_marks.push_back(at.Mark());
     marks->push_back(at.Mark());
   };
   if (n.IsScalar() && n.Scalar() == "all") {
@@ -528,6 +548,12 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
   }
   if (problems.empty()) {
     r.Fail(plist.Mark(), "problems", "empty list (empty matrix)");
+  }
+  for (size_t j = 1; j < problems.size(); ++j) {
+    for (size_t i = 0; i < j; ++i) {
+      CheckLabel(r, "problems", problems[i].choice, problem_marks[i],
+                 problems[j].choice, problem_marks[j]);
+    }
   }
 
   std::vector<YAML::Mark> marks;
@@ -731,6 +757,8 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                       : pc == &c.solver        ? PluginKind::kSolver
                                                : PluginKind::kInitializer;
                   const PluginRecord* rec = registry.Find(kind, pc->name);
+                  c.build += fmt::format("{}@{}#{};", rec->name, rec->version,
+                                         rec->build_id);
                   bool declares = false, given = false;
                   for (const auto& o : rec->options)
                     declares |= o.name == "seed";
@@ -739,6 +767,7 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                     pc->options.emplace_back("seed", std::to_string(seed));
                   }
                 }
+                c.build += "host#" + HostBuildId();
                 c.key = RunKey(c);
                 bool excluded = false;
                 for (const auto& terms : excludes) {

@@ -92,6 +92,11 @@ struct Cell {
   double objective_tolerance = 1e-6;
   // Why the cell cannot run (capabilities), or empty.
   std::string skip_reason;
+  // The builds the cell runs with: "name@version#build_id;" for its
+  // problem, transcription, solver and initializer, then "host#build_id"
+  // (PluginRecord::build_id, HostBuildId). Part of the key: a rebuilt
+  // plugin's cells are new cells.
+  std::string build;
   std::string key;  // RunKey(*this).
 
   // The method, as tables show it: "transcription/solver/initializer" labels.
@@ -102,9 +107,10 @@ struct Cell {
 };
 
 // The stable key of a cell: 16 hex digits of a 64-bit FNV-1a hash of the
-// canonical JSON of every parameter that can change the result (plugins,
-// options sorted by key, N, seed, repetition, tolerances, limits); labels
-// and the set name are not part of it.
+// canonical JSON of every parameter that can change the result or its
+// verdict (plugins with their versions and builds, the host's build,
+// options sorted by key, N, seed, repetition, tolerances, limits, threads);
+// labels and the set name are not part of it.
 std::string RunKey(const Cell& cell);
 
 struct Suite {
@@ -151,9 +157,6 @@ std::optional<std::string> CellField(const Cell& cell,
 // Shard k of n (1-based): the cells whose position in key order, modulo n,
 // is k - 1. Deterministic, balanced to one cell, independent of --jobs.
 std::vector<Cell> Shard(const std::vector<Cell>& cells, int k, int n);
-
-// 64-bit FNV-1a as 16 hex digits.
-std::string Fnv1aHex(const std::string& data);
 
 }  // namespace trajbench::host
 
