@@ -45,6 +45,18 @@ target_link_libraries(trajbench_host
 target_compile_definitions(trajbench_host PRIVATE
   TRAJBENCH_VERSION="${PROJECT_VERSION}"
   TRAJBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The git revision of the sources, fixed when they are built.
+set(TRAJBENCH_GIT_REVISION_HEADER
+    ${PROJECT_BINARY_DIR}/generated/trajbench_git_revision.h)
+add_custom_target(trajbench_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${TRAJBENCH_GIT_REVISION_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/GitRevision.cmake
+  BYPRODUCTS ${TRAJBENCH_GIT_REVISION_HEADER}
+  COMMENT "Recording the git revision")
+add_dependencies(trajbench_host trajbench_git_revision)
+target_include_directories(trajbench_host PRIVATE
+  ${PROJECT_BINARY_DIR}/generated)
 
 add_executable(trajbench cli/main.cpp cli/harness_cli.cpp)
 target_link_libraries(trajbench PRIVATE trajbench_host trajbench_warnings

@@ -14,6 +14,14 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 ok() { echo "ok: $*"; }
 q() { sqlite3 "$1" "$2"; }
 export TRAJBENCH=$bin  # scripts/baseline calls trajbench compare.
+# Waits (up to 15 s) until database $1 holds at least $2 runs.
+wait_rows() {
+  for _ in $(seq 1 300); do
+    [ "$(q "$1" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)" -ge "$2" ] && return 0
+    sleep 0.05
+  done
+  return 1
+}
 
 # 1. Faults: a row for each with the right status; the other runs finish.
 "$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
@@ -21,7 +29,7 @@ export TRAJBENCH=$bin  # scripts/baseline calls trajbench compare.
 rc=$?
 [ "$rc" -eq 0 ] || fail "faults suite exited $rc: $(tail -5 "$tmp/faults.log")"
 got=$(q "$tmp/faults.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
-want="double-integrator:chatty-solver:iteration_limit double-integrator:exit-solver:error double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed nan-dynamics:ipopt:eval_error "
+want="double-integrator:chatty-solver:iteration_limit double-integrator:daemon-solver:iteration_limit double-integrator:exit-solver:error double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed double-integrator:short-solver:error nan-dynamics:ipopt:eval_error "
 [ "$got" = "$want" ] && ok "fault statuses" || fail "fault statuses: got '$got', want '$want'"
 sig=$(q "$tmp/faults.db" "SELECT signal || ' ' || native_message FROM runs WHERE solver = 'segfault-solver'")
 [[ "$sig" == "11 killed by signal 11"* ]] && ok "crash names its signal" || fail "crash message: $sig"
@@ -35,6 +43,9 @@ state=$(q "$tmp/faults.db" "SELECT state FROM experiments")
 # tail, never the result; one that exits without a result is an error.
 out=$(q "$tmp/faults.db" "SELECT stdout_tail FROM runs WHERE solver = 'chatty-solver'")
 [[ "$out" == *'"status": "solved"'* ]] && ok "plugin stdout kept as a tail" || fail "chatty stdout tail: '$out'"
+msg=$(q "$tmp/faults.db" "SELECT error || '|' || verdict FROM runs WHERE solver = 'short-solver'")
+[[ "$msg" == "the solver returned a point of "*" entries for an NLP of "*" variables (it reported solved)|failed" ]] &&
+  ok "a wrong-length point is an error naming both sizes" || fail "short-solver: '$msg'"
 msg=$(q "$tmp/faults.db" "SELECT error FROM runs WHERE solver = 'exit-solver'")
 [[ "$msg" == *"without writing its result"* ]] && ok "exit without a result is an error" || fail "exit-solver error: '$msg'"
 # Workers run with BLAS and OpenMP pinned to one thread, recorded with the
@@ -158,11 +169,7 @@ PY
 total=$("$bin" run "$src/tests/suites/grid.yaml" --dry-run | head -1 | sed 's/.*: \([0-9]*\) cells.*/\1/')
 "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/kill.db" --jobs 1 >"$tmp/kill.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 300); do
-  n=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
-  [ "${n:-0}" -ge 3 ] && break
-  sleep 0.05
-done
+wait_rows "$tmp/kill.db" 3
 kill -KILL "$pid"
 wait "$pid" 2>/dev/null
 kept=$(q "$tmp/kill.db" "SELECT COUNT(*) FROM runs")
@@ -208,14 +215,25 @@ else
   ok "the worker died with its runner"
 fi
 
+# 2b. A plugin's daemon (setsid, double fork) does not outlive its run.
+export TRAJBENCH_TEST_DAEMON_PID=$tmp/daemon.pid
+"$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" --filter solver=daemon-solver \
+  --db "$tmp/daemon.db" >/dev/null 2>&1 || fail "daemon suite exited $?"
+unset TRAJBENCH_TEST_DAEMON_PID
+dpid=$(cat "$tmp/daemon.pid" 2>/dev/null)
+status=$(q "$tmp/daemon.db" "SELECT status FROM runs")
+sleep 0.2
+if [ -n "$dpid" ] && ! kill -0 "$dpid" 2>/dev/null && [ "$status" = iteration_limit ]; then
+  ok "a plugin's daemon is killed when its run ends"
+else
+  fail "daemon ${dpid:-none} (status $status) still alive: $(ps -o pid,ppid,stat,cmd -p "${dpid:-1}" | tail -1)"
+  [ -n "$dpid" ] && kill -KILL "$dpid" 2>/dev/null
+fi
+
 # 3. SIGINT stops cleanly: finished runs kept, experiment interrupted.
 "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/int.db" --jobs 1 >"$tmp/int.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 300); do
-  n=$(q "$tmp/int.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
-  [ "${n:-0}" -ge 2 ] && break
-  sleep 0.05
-done
+wait_rows "$tmp/int.db" 2
 kill -INT "$pid"
 wait "$pid"
 rc=$?
@@ -226,6 +244,34 @@ if [ "$rc" -eq 130 ] && [ "$state" = interrupted ] && [ "$n" -ge 2 ]; then
 else
   fail "SIGINT: exit $rc, state '$state', $n runs"
 fi
+
+# 3b. As scancel does: SIGTERM to the runner and to every worker at once.
+# The stopped workers are not recorded (no `crashed: signal 15`), and
+# --resume completes the suite; SIGHUP stops the runner as SIGTERM does.
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/term.db" --jobs 2 >"$tmp/term.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 300); do
+  n=$(q "$tmp/term.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
+  [ "${n:-0}" -ge 2 ] && [ -n "$(pgrep -P "$pid")" ] && break
+  sleep 0.02
+done
+kill -TERM "$pid" $(pgrep -P "$pid") 2>/dev/null
+wait "$pid"
+rc=$?
+crashed=$(q "$tmp/term.db" "SELECT COUNT(*) FROM runs WHERE status = 'crashed'")
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/term.db" --jobs 2 --resume >/dev/null 2>&1 || fail "resume after SIGTERM exited $?"
+after=$(q "$tmp/term.db" "SELECT COUNT(*) || ' ' || SUM(status = 'solved') FROM runs")
+[ "$rc" = 130 ] && [ "$crashed" = 0 ] && [ "$after" = "$total $total" ] &&
+  ok "SIGTERM to runner and workers: no stopped worker recorded, --resume completes" ||
+  fail "SIGTERM to all: exit $rc, $crashed crashed rows, after resume '$after' (want $total $total)"
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/hup.db" --jobs 1 >/dev/null 2>&1 &
+pid=$!
+wait_rows "$tmp/hup.db" 1
+kill -HUP "$pid"
+wait "$pid"
+rc=$?
+state=$(q "$tmp/hup.db" "SELECT state FROM experiments")
+[ "$rc" = 130 ] && [ "$state" = interrupted ] && ok "SIGHUP stops cleanly" || fail "SIGHUP: exit $rc, state '$state'"
 
 conc=$(q "$tmp/kill.db" "SELECT e.jobs || ':' || MIN(r.concurrent) || MAX(r.concurrent) FROM runs r JOIN experiments e ON e.id = r.experiment_id GROUP BY e.id ORDER BY e.id" | tr '\n' ' ')
 [ "$conc" = "1:00 2:11 " ] && ok "runs under --jobs 2 are marked concurrent" || fail "concurrency marks: $conc"

@@ -202,6 +202,29 @@ TEST(SuiteTest, DuplicateLabelsAreRefusedWithBothLines) {
       3, {"key 'problems'", "label 'di' is already used at line 2"});
 }
 
+// Labels are valid UTF-8 without control characters.
+TEST(SuiteTest, LabelsWithControlCharactersOrBadUtf8AreRefused) {
+  const std::string tail =
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n";
+  ExpectSuiteError(
+      "problems:\n  - {problem: double-integrator, label: "
+      "\"a\\nb\"}\n" +
+          tail,
+      2, {"key 'label'", "control character 0x0a at byte 2"});
+  ExpectSuiteError(
+      "problems:\n  - {problem: double-integrator, label: "
+      "\"a\xff"
+      "b\"}\n" +
+          tail,
+      2, {"key 'label'", "not valid UTF-8"});
+  Suite ok = Load(
+      "problems:\n  - {problem: double-integrator, label: "
+      "\"d\u00e9j\u00e0\"}\n" +
+      tail);
+  EXPECT_EQ(ok.cells[0].problem.label, "d\u00e9j\u00e0");
+}
+
 // The thread count and what judges a run (continuity, re-simulation and gap
 // tolerances) reach the cell, its worker copy and its run spec, and are
 // part of the key.

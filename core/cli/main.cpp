@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <iostream>
+#include <new>
 
 #include "harness_cli.h"
 #include "host/convergence.h"
@@ -270,5 +271,9 @@ int main(int argc, char** argv) {
   } catch (const trajbench::host::UsageError& e) {
     std::cerr << "trajbench: " << e.what() << "\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    // In this process (solve runs in-process): a message, not an abort.
+    std::cerr << "trajbench: out of memory\n";
+    return 1;
   }
 }

@@ -7,6 +7,7 @@
 // needs an exact Hessian and a transcription that provides none, for the
 // capability checks.
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -146,6 +147,62 @@ class ExitSolver final : public trajbench::SolverBase {
   }
 };
 
+// Claims success with a point one entry short: the harness must record an
+// error naming both sizes, never `solved`.
+class ShortSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<ShortSolver>("short-solver",
+                                  "says solved with a point one entry short");
+  }
+  explicit ShortSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    result->z.assign(nlp.dims().n - 1, 0.0);
+    result->status = trajbench::SolveStatus::kSolved;
+  }
+};
+
+// Leaves a daemon behind (fork, setsid, fork: out of the worker's process
+// group and session) that would sleep for 1000 s, its pid written to
+// $TRAJBENCH_TEST_DAEMON_PID, then returns the initial point. The harness
+// must kill it when the run ends.
+class DaemonSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<DaemonSolver>("daemon-solver",
+                                   "leaves a daemon behind, returns the guess");
+  }
+  explicit DaemonSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp& nlp, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    const pid_t first = fork();
+    if (first == 0) {
+      setsid();
+      if (fork() == 0) {
+        if (const char* file = std::getenv("TRAJBENCH_TEST_DAEMON_PID")) {
+          if (FILE* f = std::fopen(file, "w")) {
+            std::fprintf(f, "%d\n", static_cast<int>(getpid()));
+            std::fclose(f);
+          }
+        }
+        sleep(1000);
+      }
+      _exit(0);
+    }
+    waitpid(first, nullptr, 0);
+    sleep(1);  // The daemon is up and has written its pid.
+    result->z.resize(nlp.dims().n);
+    nlp.InitialPoint(result->z.data());
+    result->status = trajbench::SolveStatus::kIterationLimit;
+    result->native_message = "left a daemon";
+  }
+};
+
 // Declares that it needs an exact Hessian: a cell with a transcription that
 // provides none must be skipped, with the reason, before any worker starts.
 class NeedsHessianSolver final : public trajbench::SolverBase {
@@ -197,4 +254,5 @@ class NoHessianTranscription final : public trajbench::TranscriptionBase {
 }  // namespace
 
 TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver, ChattySolver,
-                 ExitSolver, NeedsHessianSolver, NoHessianTranscription);
+                 ExitSolver, DaemonSolver, ShortSolver, NeedsHessianSolver,
+                 NoHessianTranscription);

@@ -1,9 +1,10 @@
-# Seven runs that fail in six ways (NaN twice: from the dynamics, and from
-# a solver that claims success; a solver that prints a result-shaped line;
-# one that exits), beside one that succeeds: the runner must record a row
-# for each with the right status and finish the others. The memory limit is
-# small: Ipopt must solve under it whatever BLAS the machine has (threads
-# pinned to one).
+# Nine runs that fail or misbehave in eight ways (NaN twice: from the
+# dynamics, and from a solver that claims success; a solver that prints a
+# result-shaped line; one that exits; one that leaves a daemon; one whose
+# point has the wrong length), beside one that succeeds: the runner must
+# record a row for each with the right status and finish the others. The
+# memory limit is small: Ipopt must solve under it whatever BLAS the
+# machine has (threads pinned to one).
 name: faults
 problems:
   - problem: double-integrator
@@ -11,7 +12,7 @@ problems:
   - problem: nan-dynamics
 transcriptions: [hermite-simpson]
 solvers: [ipopt, segfault-solver, hang-solver, hog-solver, nan-solver,
-          chatty-solver, exit-solver]
+          chatty-solver, exit-solver, daemon-solver, short-solver]
 grids: [10]
 exclude:
   - {problem: nan-dynamics, solver: "*-solver"}

@@ -2,9 +2,7 @@
 
 #include <unistd.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -14,21 +12,10 @@
 
 #include "host/loader.h"
 #include "trajbench/plugin.h"
+#include "trajbench_git_revision.h"
 
 namespace trajbench::host {
 namespace {
-
-std::string Command(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return out;
-  std::array<char, 256> buf;
-  while (fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  pclose(p);
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' '))
-    out.pop_back();
-  return out;
-}
 
 std::string CpuModel() {
   std::ifstream in("/proc/cpuinfo");
@@ -57,10 +44,9 @@ const nlohmann::json& Provenance() {
     j["trajbench_version"] = TRAJBENCH_VERSION;
     j["abi_version"] = TRAJBENCH_ABI_VERSION;
     j["host_build"] = HostBuildId();
-    std::string rev =
-        Command("git -C '" TRAJBENCH_SOURCE_DIR
-                "' describe --always --dirty --abbrev=12 2>/dev/null");
-    j["git_revision"] = rev.empty() ? "unknown" : rev;
+    // Fixed when the sources were built (cmake/GitRevision.cmake), never
+    // the state of a checkout at run time.
+    j["git_revision"] = TRAJBENCH_GIT_REVISION;
     std::time_t now = std::time(nullptr);
     char stamp[64];
     std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));

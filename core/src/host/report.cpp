@@ -69,11 +69,38 @@ std::string Markdown(const Table& t) {
   return s + "\n";
 }
 
+// Every character TeX treats specially, and line breaks (which would end
+// a table row), so that no label can inject code into a report.
 std::string LatexEscape(const std::string& in) {
   std::string s;
   for (char c : in) {
-    if (c == '_' || c == '%' || c == '&' || c == '#' || c == '$') s += '\\';
-    s += c;
+    switch (c) {
+      case '_':
+      case '%':
+      case '&':
+      case '#':
+      case '$':
+      case '{':
+      case '}':
+        s += '\\';
+        s += c;
+        break;
+      case '\\':
+        s += "\\textbackslash{}";
+        break;
+      case '~':
+        s += "\\textasciitilde{}";
+        break;
+      case '^':
+        s += "\\textasciicircum{}";
+        break;
+      case '\n':
+      case '\r':
+        s += ' ';
+        break;
+      default:
+        s += c;
+    }
   }
   return s;
 }

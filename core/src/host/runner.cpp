@@ -12,6 +12,7 @@
 
 #include "host/store.h"
 #include "host/suite.h"
+#include "host/verdict.h"
 #include "host/worker.h"
 
 namespace trajbench::host {
@@ -26,10 +27,6 @@ std::string Clock(double seconds) {
   if (s >= 3600)
     return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
   return fmt::format("{}:{:02}", s / 60, s % 60);
-}
-
-bool Failed(const std::string& status) {
-  return status != "solved" && status != "acceptable" && status != "skipped";
 }
 
 std::string CellLine(const Cell& c) {
@@ -125,9 +122,11 @@ int RunSuite(const RunOptions& opt) {
     sigemptyset(&sa.sa_mask);
     sa.sa_flags = 0;  // No SA_RESTART: poll returns at once.
     struct sigaction old_int {
-    }, old_term{};
+    }, old_term{}, old_hup{};
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    // A closed terminal or session (SIGHUP) stops the runner as SIGTERM does.
+    sigaction(SIGHUP, &sa, &old_hup);
     // A worker that dies before reading its request must not kill the
     // runner through SIGPIPE; the write then fails and the worker's end is
     // recorded as usual.
@@ -169,7 +168,7 @@ int RunSuite(const RunOptions& opt) {
       store.RecordRun(experiment, o, jobs);
       ++done;
       std::string status = o.result.value("status", "error");
-      if (Failed(status)) {
+      if (RecordedVerdict(o.result) == VerdictName(Verdict::kFailed)) {
         ++failures;
         if (!live) {
           std::cerr << fmt::format("  {} {} N={} {}: {}\n", status,
@@ -213,7 +212,10 @@ int RunSuite(const RunOptions& opt) {
       if (pool.empty()) continue;
       for (const Outcome& o : pool.Wait(1.0)) {
         // Workers run in their own process group: a Ctrl-C does not reach
-        // them, so a run that ended is a result even after the signal.
+        // them, so a run that ended is a result even after the signal. But
+        // one that a stop signal ended too (scancel signals every process
+        // of the job) was stopped, not crashed: it is left for --resume.
+        if (g_stop && StoppedFromOutside(o.signal)) continue;
         record(o);
       }
       progress(false);
@@ -223,6 +225,7 @@ int RunSuite(const RunOptions& opt) {
     progress(true);
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
+    sigaction(SIGHUP, &old_hup, nullptr);
     sigaction(SIGPIPE, &old_pipe, nullptr);
     store.EndExperiment(experiment, interrupted ? "interrupted" : "completed");
     std::cerr << fmt::format(

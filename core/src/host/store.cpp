@@ -1,6 +1,7 @@
 #include "host/store.h"
 
 #include <fmt/format.h>
+#include <signal.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -220,14 +221,7 @@ const std::vector<ColumnDef>& ColumnDefs() {
     text("status");
     // The verdict (verdict.h) as the worker judged it; a result the runner
     // made itself (timeout, crash, skip) is judged from its status alone.
-    auto verdict = [](const Outcome& o) -> std::string {
-      auto it = o.result.find("verdict");
-      if (it != o.result.end() && it->is_string()) return *it;
-      const std::string status = o.result.value("status", "");
-      VerdictInputs in;
-      in.status = status;
-      return std::string(VerdictName(JudgeRun(in)));
-    };
+    auto verdict = [](const Outcome& o) { return RecordedVerdict(o.result); };
     d.push_back({{"verdict", "TEXT"},
                  [verdict](const Outcome& o, int) { return verdict(o); }});
     d.push_back({{"success", "INTEGER"}, [verdict](const Outcome& o, int) {
@@ -542,7 +536,12 @@ void Store::EndExperiment(int64_t id, const std::string& state) {
 
 std::set<std::string> Store::RecordedKeys() {
   std::set<std::string> keys;
-  for (const auto& r : Query(*this, "SELECT run_key FROM runs")) {
+  // A worker that a stop signal ended (an earlier runner's stop) is no
+  // result: --resume runs it again.
+  for (const auto& r :
+       Query(*this, fmt::format("SELECT run_key FROM runs WHERE NOT (status = "
+                                "'crashed' AND signal IN ({}, {}, {}))",
+                                SIGHUP, SIGINT, SIGTERM))) {
     keys.insert(r["run_key"].get<std::string>());
   }
   return keys;

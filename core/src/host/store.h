@@ -67,7 +67,8 @@ class Store {
   // state: running, completed, interrupted, failed.
   void EndExperiment(int64_t id, const std::string& state);
 
-  // Keys of every recorded run.
+  // Keys of every recorded run, but for workers that a stop signal ended
+  // (crashed by SIGHUP, SIGINT or SIGTERM): --resume runs those again.
   std::set<std::string> RecordedKeys();
   // Writes the run, its iteration history and its trajectory (if the
   // result has one) in one transaction; replaces an earlier row of the key.

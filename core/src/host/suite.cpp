@@ -81,6 +81,35 @@ class Reader {
     if (s.empty()) Fail(n.Mark(), key, "expected a non-empty string");
     return s;
   }
+  // A label names rows in every table, plot and comparison: valid UTF-8
+  // without control characters (a newline would break a table, a stray
+  // byte the JSON of every run).
+  std::string Label(const YAML::Node& n) const {
+    const std::string s = String(n, "label");
+    for (size_t i = 0; i < s.size();) {
+      const unsigned char c = s[i];
+      const int extra = c < 0x80           ? 0
+                        : (c >> 5) == 0x6  ? 1
+                        : (c >> 4) == 0xE  ? 2
+                        : (c >> 3) == 0x1E ? 3
+                                           : -1;
+      bool ok = extra >= 0 && i + extra < s.size() + (extra == 0 ? 1 : 0);
+      for (int k = 1; ok && k <= extra; ++k) {
+        ok = i + k < s.size() &&
+             (static_cast<unsigned char>(s[i + k]) >> 6) == 0x2;
+      }
+      if (!ok) {
+        Fail(n.Mark(), "label",
+             fmt::format("not valid UTF-8 (byte {} of '{}')", i + 1, s));
+      }
+      if (c < 0x20 || c == 0x7F) {
+        Fail(n.Mark(), "label",
+             fmt::format("control character 0x{:02x} at byte {}", c, i + 1));
+      }
+      i += extra + 1;
+    }
+    return s;
+  }
   double Double(const YAML::Node& n, const std::string& key) const {
     std::string s = Scalar(n, key);
     char* end = nullptr;
@@ -370,7 +399,7 @@ std::vector<ProblemEntry> ReadSet(const std::string& file,
     p.set = set_name;
     p.choice.name = r.String(e["problem"], "problem");
     if (e["params"]) p.choice.options = r.Options(e["params"], "params");
-    p.choice.label = e["label"] ? r.String(e["label"], "label")
+    p.choice.label = e["label"] ? r.Label(e["label"])
                                 : DefaultLabel(p.choice.name, p.choice.options);
     if (e["intervals"]) p.intervals = r.IntList(e["intervals"], "intervals", 1);
     out.push_back(std::move(p));
@@ -446,8 +475,8 @@ std::vector<PluginChoice> ReadChoices(const Reader& r, const YAML::Node& root,
         PluginChoice c;
         c.name = r.String(e["name"], "name");
         if (e["options"]) c.options = r.Options(e["options"], "options");
-        c.label = e["label"] ? r.String(e["label"], "label")
-                             : DefaultLabel(c.name, c.options);
+        c.label =
+            e["label"] ? r.Label(e["label"]) : DefaultLabel(c.name, c.options);
         add(c, e);
       }
     }
@@ -537,7 +566,7 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
     ProblemEntry p;
     p.choice.name = r.String(e["problem"], "problem");
     if (e["params"]) p.choice.options = r.Options(e["params"], "params");
-    p.choice.label = e["label"] ? r.String(e["label"], "label")
+    p.choice.label = e["label"] ? r.Label(e["label"])
                                 : DefaultLabel(p.choice.name, p.choice.options);
     if (e["intervals"]) {
       p.intervals = r.IntList(e["intervals"], "intervals", 1);

@@ -37,4 +37,13 @@ Verdict JudgeRun(const VerdictInputs& in) {
   return Verdict::kSuccess;
 }
 
+std::string RecordedVerdict(const nlohmann::json& result) {
+  auto it = result.find("verdict");
+  if (it != result.end() && it->is_string()) return *it;
+  const std::string status = result.value("status", "");
+  VerdictInputs in;
+  in.status = status;
+  return std::string(VerdictName(JudgeRun(in)));
+}
+
 }  // namespace trajbench::host

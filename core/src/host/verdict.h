@@ -5,6 +5,7 @@
 #define TRAJBENCH_HOST_VERDICT_H_
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -55,6 +56,11 @@ struct VerdictInputs {
 };
 
 Verdict JudgeRun(const VerdictInputs& in);
+
+// The verdict of a worker's result JSON: the one the worker judged, or, for
+// a result the runner made itself (timeout, crash, skip), the verdict of
+// its status alone.
+std::string RecordedVerdict(const nlohmann::json& result);
 
 }  // namespace trajbench::host
 

@@ -9,13 +9,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <iterator>
 #include <new>
 #include <set>
+#include <sstream>
 
 #include "host/provenance.h"
 
@@ -57,12 +62,62 @@ bool WriteAll(int fd, const std::string& text) {
 
 }  // namespace
 
+bool StoppedFromOutside(int signal) {
+  return signal == SIGHUP || signal == SIGINT || signal == SIGTERM ||
+         signal == SIGKILL;
+}
+
 std::string SelfExecutable() {
   char buf[4096];
   ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
   if (n <= 0) return "trajbench";
   return std::string(buf, n);
 }
+
+namespace {
+
+// The live children of this process, from /proc (each /proc/PID/stat
+// gives the parent as its fourth field).
+std::vector<pid_t> Children() {
+  std::vector<pid_t> out;
+  const pid_t self = getpid();
+  // Processes come and go while /proc is read: errors skip, never throw.
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it("/proc", ec), end;
+       !ec && it != end; it.increment(ec)) {
+    const std::filesystem::directory_entry& entry = *it;
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || !std::isdigit(static_cast<unsigned char>(name[0]))) {
+      continue;
+    }
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // "pid (comm) state ppid ...": comm may hold spaces; read after ')'.
+    const auto close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    char state = 0;
+    long ppid = 0;
+    if (rest >> state >> ppid && ppid == self) {
+      out.push_back(static_cast<pid_t>(std::stol(name)));
+    }
+  }
+  return out;
+}
+
+void KillOrphans(const std::vector<pid_t>& keep) {
+  for (pid_t pid : Children()) {
+    if (std::find(keep.begin(), keep.end(), pid) != keep.end()) continue;
+    kill(pid, SIGKILL);
+    int status;
+    waitpid(pid, &status, 0);
+  }
+}
+
+void BecomeSubreaper() { prctl(PR_SET_CHILD_SUBREAPER, 1); }
+
+}  // namespace
 
 int DivertStdout() {
   std::fflush(stdout);
@@ -77,6 +132,9 @@ int DivertStdout() {
 
 int WorkerMain() {
   std::set_new_handler(OutOfMemory);
+  // What a plugin starts and abandons (a daemon, setsid() included)
+  // becomes this worker's child, and is killed when the run ends.
+  BecomeSubreaper();
   // The result channel, moved to a close-on-exec descriptor out of the
   // plugins' way: what they start does not inherit it.
   const int result_fd = fcntl(kResultFd, F_DUPFD_CLOEXEC, 10);
@@ -124,6 +182,7 @@ int WorkerMain() {
   } catch (const std::exception& e) {
     out = Failure("error", std::string("worker: ") + e.what());
   }
+  KillOrphans({});
   if (!WriteAll(result_fd, out.dump() + "\n")) {
     std::cerr << "trajbench worker: cannot write the result: "
               << std::strerror(errno) << "\n";
@@ -136,7 +195,11 @@ int WorkerMain() {
 WorkerPool::WorkerPool(std::string executable, int jobs, bool store_trajectory)
     : executable_(std::move(executable)),
       jobs_(jobs < 1 ? 1 : jobs),
-      store_trajectory_(store_trajectory) {}
+      store_trajectory_(store_trajectory) {
+  // A worker killed at its time limit leaves its descendants to the
+  // nearest subreaper: this pool, which kills them (Wait).
+  BecomeSubreaper();
+}
 
 WorkerPool::~WorkerPool() { KillAll(); }
 
@@ -296,6 +359,12 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
     }
     ++i;
   }
+  if (!done.empty()) {
+    // Descendants of the workers that ended, reparented to this pool.
+    std::vector<pid_t> workers;
+    for (const Child& c : running_) workers.push_back(c.pid);
+    KillOrphans(workers);
+  }
   return done;
 }
 
@@ -363,6 +432,7 @@ Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage) {
 }
 
 void WorkerPool::KillAll() {
+  for (Child& c : running_) kill(-c.pid, SIGKILL);
   for (Child& c : running_) {
     kill(-c.pid, SIGKILL);
     int status;
@@ -372,6 +442,7 @@ void WorkerPool::KillAll() {
     }
   }
   running_.clear();
+  KillOrphans({});
 }
 
 }  // namespace trajbench::host

@@ -99,6 +99,13 @@ class WorkerPool {
   std::vector<Child> running_;
 };
 
+// True for the signals that stop a process from outside (SIGHUP, SIGINT,
+// SIGTERM, SIGKILL): a worker they end while its runner is being stopped
+// was stopped, not crashed, and is not recorded; rows an earlier runner
+// recorded as crashed by SIGHUP, SIGINT or SIGTERM are not results either
+// (Store::RecordedKeys leaves them to --resume).
+bool StoppedFromOutside(int signal);
+
 // The path of the running executable (/proc/self/exe).
 std::string SelfExecutable();
 
