@@ -359,6 +359,19 @@ python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'
   ok "json report" || fail "json report"
 [ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
 
+# Labels are escaped in every format: a '|' in Markdown, TeX's specials
+# (no \input from a label).
+cp "$tmp/all.db" "$tmp/esc.db"
+q "$tmp/esc.db" "UPDATE runs SET method = 'a|b', problem_label = 'p}\\input{x}' WHERE rowid = 1"
+"$bin" report "$tmp/esc.db" --out "$tmp/esc.md" && "$bin" report "$tmp/esc.db" --format latex --out "$tmp/esc.tex" &&
+  grep -qF '| a\|b |' "$tmp/esc.md" && grep -qF 'p\}\textbackslash{}input\{x\}' "$tmp/esc.tex" && ! grep -qF '\input{x}' "$tmp/esc.tex" &&
+  ok "labels escaped in Markdown and LaTeX" || fail "label escaping: $(grep -F 'a|b' "$tmp/esc.md" | head -1) / $(grep -F 'input' "$tmp/esc.tex" | head -1)"
+
+# --shard is range-checked, never wrapped.
+"$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/wrap.db" --shard 4294967297/4294967298 >"$tmp/wrap.out" 2>&1; rc=$?
+[ "$rc" = 2 ] && grep -q "expected K/N with 1 <= K <= N <= 2147483647" "$tmp/wrap.out" && [ ! -e "$tmp/wrap.db" ] &&
+  ok "--shard out of range refused" || fail "--shard 4294967297/4294967298: rc $rc, $(cat "$tmp/wrap.out")"
+
 # 7b. report and merge on what is not a results database: exit 2 with the
 # name, and nothing created; report reads a database it cannot write.
 "$bin" report "$tmp/missing.db" >"$tmp/miss.out" 2>&1; rc=$?

@@ -418,21 +418,21 @@ CompareResult Compare(const std::string& a_path, const std::string& b_path,
     for (const auto& b : r.rebuilt) all.push_back("rebuilt " + b);
     std::string notes = fmt::format("{}", fmt::join(all, "; "));
     s += fmt::format(
-        "| {} | {}/{} | {} | {} | {} | {} | {} | {} | {}{} | {} |\n", r.name,
-        r.n_a, r.n_b, change(r.status_a, r.status_b),
+        "| {} | {}/{} | {} | {} | {} | {} | {} | {} | {}{} | {} |\n",
+        MarkdownCell(r.name), r.n_a, r.n_b, change(r.status_a, r.status_b),
         change(r.verdict_a, r.verdict_b), TimeCell(r.median_a, r.time_a),
         TimeCell(r.median_b, r.time_b),
         std::isfinite(r.cpu_a) && r.cpu_a > 0 && std::isfinite(r.cpu_b)
             ? fmt::format("{:.3f}", r.cpu_b / r.cpu_a)
             : "-",
-        ratio, Sci(r.p), r.significant ? " *" : "", notes);
+        ratio, Sci(r.p), r.significant ? " *" : "", MarkdownCell(notes));
   }
   s += "\n## Per method\n\n| method | cells | successes A | successes B | "
        "median time ratio B/A | significantly slower | significantly faster "
        "|\n|---|---|---|---|---|---|---|\n";
   for (const auto& [m, v] : methods) {
-    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", m, v.cells,
-                     v.success_a, v.success_b,
+    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", MarkdownCell(m),
+                     v.cells, v.success_a, v.success_b,
                      v.ratios.empty() ? std::string("-")
                                       : fmt::format("{:.3f}", Median(v.ratios)),
                      v.slower, v.faster);

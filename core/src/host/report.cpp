@@ -63,7 +63,13 @@ std::string Markdown(const Table& t) {
   s += "\n";
   for (const auto& r : t.rows) {
     s += "|";
-    for (const auto& c : r) s += " " + c + " |";
+    for (const auto& c : r) {
+      // Appended piece by piece: GCC 12 warns (-Wrestrict, a false
+      // positive) on " " + std::string here.
+      s += ' ';
+      s += MarkdownCell(c);
+      s += " |";
+    }
     s += "\n";
   }
   return s + "\n";
@@ -106,7 +112,7 @@ std::string LatexEscape(const std::string& in) {
 }
 
 std::string Latex(const Table& t) {
-  std::string s = "% " + t.title + "\n\\begin{tabular}{" +
+  std::string s = "% " + LatexEscape(t.title) + "\n\\begin{tabular}{" +
                   std::string(t.header.size(), 'l') + "}\n\\hline\n";
   for (size_t i = 0; i < t.header.size(); ++i) {
     {
@@ -498,6 +504,15 @@ std::string Preamble(const Data& d, const std::string& comment) {
 }
 
 }  // namespace
+
+std::string MarkdownCell(const std::string& text) {
+  std::string s;
+  for (char c : text) {
+    if (c == '|') s.push_back('\\');
+    s.push_back(c == '\n' || c == '\r' ? ' ' : c);
+  }
+  return s;
+}
 
 std::string CsvField(const std::string& f) {
   if (f.find_first_of(",\"\n") == std::string::npos) return f;

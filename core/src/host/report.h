@@ -36,6 +36,9 @@ struct Profile {
 Profile PerformanceProfile(
     const std::map<std::string, std::map<std::string, double>>& cost);
 
+// A Markdown table cell: '|' escaped, line breaks as spaces.
+std::string MarkdownCell(const std::string& text);
+
 // A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a
 // newline.
 std::string CsvField(const std::string& field);

@@ -4,10 +4,13 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <set>
 
 #include "host/store.h"
@@ -52,12 +55,26 @@ int RunSuite(const RunOptions& opt) {
     cells = std::move(kept);
   }
   if (!opt.shard.empty()) {
-    int k = 0, n = 0;
-    char extra = 0;
-    if (std::sscanf(opt.shard.c_str(), "%d/%d%c", &k, &n, &extra) != 2 ||
-        n < 1 || k < 1 || k > n) {
-      throw UsageError("--shard '" + opt.shard +
-                       "': expected K/N with 1 <= K <= N");
+    // Both numbers range-checked (sscanf's %d would wrap 4294967297 to 1).
+    auto number = [&](const std::string& text) {
+      errno = 0;
+      char* end = nullptr;
+      const long long v = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || errno == ERANGE || v < 1 ||
+          v > std::numeric_limits<int>::max()) {
+        return -1;
+      }
+      return static_cast<int>(v);
+    };
+    const auto slash = opt.shard.find('/');
+    const int k =
+        slash == std::string::npos ? -1 : number(opt.shard.substr(0, slash));
+    const int n =
+        slash == std::string::npos ? -1 : number(opt.shard.substr(slash + 1));
+    if (k < 1 || n < 1 || k > n) {
+      throw UsageError(
+          fmt::format("--shard '{}': expected K/N with 1 <= K <= N <= {}",
+                      opt.shard, std::numeric_limits<int>::max()));
     }
     cells = Shard(cells, k, n);
   }
