@@ -93,10 +93,9 @@ class Reader {
                         : (c >> 4) == 0xE  ? 2
                         : (c >> 3) == 0x1E ? 3
                                            : -1;
-      bool ok = extra >= 0 && i + extra < s.size() + (extra == 0 ? 1 : 0);
+      bool ok = extra >= 0 && i + extra < s.size();
       for (int k = 1; ok && k <= extra; ++k) {
-        ok = i + k < s.size() &&
-             (static_cast<unsigned char>(s[i + k]) >> 6) == 0x2;
+        ok = (static_cast<unsigned char>(s[i + k]) >> 6) == 0x2;
       }
       if (!ok) {
         Fail(n.Mark(), "label",

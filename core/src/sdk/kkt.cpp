@@ -127,41 +127,33 @@ KktResiduals ComputeKkt(Nlp& nlp, const double* z, const Multipliers* given,
   // inequality without an upper (lower) side cannot have a positive
   // (negative) multiplier. Complementarity: multiplier times distance.
   double comp = 0, bound_l1 = 0;
-  for (int j = 0; j < n; ++j) {
-    double lower = 0, upper = 0;
-    if (use_given && !absorbs[j]) {
-      lower = given->lower[j];
-      upper = given->upper[j];
+  // One side of a two-sided quantity v in [lo, hi]: the multiplier pushing
+  // against lo (lower) and against hi (upper).
+  auto sides = [&](double v, double lo, double hi, double lower, double upper) {
+    if (lo == hi) return;  // An equality: the sign is free.
+    if (Finite(lo)) {
+      comp = std::max(comp, std::abs(lower * (v - lo)));
     } else {
-      lower = std::max(-nu[j], 0.0);
-      upper = std::max(nu[j], 0.0);
+      wrong_sign = std::max(wrong_sign, lower);
     }
-    if (zl[j] != zu[j]) {
-      if (Finite(zl[j]))
-        comp = std::max(comp, std::abs(lower * (z[j] - zl[j])));
-      else
-        wrong_sign = std::max(wrong_sign, lower);
-      if (Finite(zu[j]))
-        comp = std::max(comp, std::abs(upper * (zu[j] - z[j])));
-      else
-        wrong_sign = std::max(wrong_sign, upper);
+    if (Finite(hi)) {
+      comp = std::max(comp, std::abs(upper * (hi - v)));
+    } else {
+      wrong_sign = std::max(wrong_sign, upper);
     }
+  };
+  for (int j = 0; j < n; ++j) {
+    const bool own = use_given && !absorbs[j];
+    const double lower = own ? given->lower[j] : std::max(-nu[j], 0.0);
+    const double upper = own ? given->upper[j] : std::max(nu[j], 0.0);
+    sides(z[j], zl[j], zu[j], lower, upper);
     bound_l1 += lower + upper;
   }
   double lambda_l1 = 0;
   for (int i = 0; i < m; ++i) {
     lambda_l1 += std::abs(lambda[i]);
-    if (gl[i] == gu[i]) continue;
-    const double up = std::max(lambda[i], 0.0),
-                 down = std::max(-lambda[i], 0.0);
-    if (Finite(gu[i]))
-      comp = std::max(comp, std::abs(up * (gu[i] - g[i])));
-    else
-      wrong_sign = std::max(wrong_sign, up);
-    if (Finite(gl[i]))
-      comp = std::max(comp, std::abs(down * (g[i] - gl[i])));
-    else
-      wrong_sign = std::max(wrong_sign, down);
+    sides(g[i], gl[i], gu[i], std::max(-lambda[i], 0.0),
+          std::max(lambda[i], 0.0));
   }
   k.scale_d = std::max(kScaleMax, (lambda_l1 + bound_l1) / std::max(1, m + n)) /
               kScaleMax;

@@ -126,7 +126,6 @@ class Adapter {
     nlp_.JacobianStructure(rows_.data(), cols_.data());
     jac_.resize(dims_.nnz_jac);
     g_.resize(m);
-    grad_.resize(n);
     at_.assign(n, NAN);
     // Where each row of g goes in the stacked constraints (-1: nowhere).
     eq_index_.assign(m, -1);
@@ -297,7 +296,7 @@ class Adapter {
   std::vector<std::pair<int, double>> ineq_;
   std::vector<std::vector<int>> ineq_rows_of_;
   std::vector<int> rows_, cols_;
-  std::vector<double> jac_, g_, grad_, at_;
+  std::vector<double> jac_, g_, at_;
   bool g_valid_ = false, jac_valid_ = false;
   EvalStatus failure_ = EvalStatus::kOk;
   std::string message_;
