@@ -1,5 +1,5 @@
 // Acrobot swing-up: OptimTraj demo/acrobot (MAIN.m, acrobotDynamics.m,
-// autoGen_acrobotDynamics.m); ../shared/problems.md section 14.
+// autoGen_acrobotDynamics.m); problems/README.md, entry 14.
 //
 // States (q1, q2, q1', q2'): absolute link angles from hanging down, and
 // rates. Control u: elbow torque, |u| <= 20. Point masses m1 (elbow) and m2
@@ -12,7 +12,7 @@
 //   f2 = -m2 l1 l2 sin(q1 - q2) q1'^2 + g m2 l2 sin q2 - u
 // x(0) = 0, x(2) = (pi, pi, 0, 0), T = 2 fixed, |q_i| <= 2 pi,
 // J = int_0^2 u^2 dt.
-// Reference COMPUTED. problems.md: J ~ 34.93 +- 0.01 (Richardson from
+// Reference COMPUTED. problems/README.md: J ~ 34.93 +- 0.01 (Richardson from
 // separated Hermite-Simpson at N = 20/40/80: 34.67115, 34.87434, 34.91827),
 // a local optimum from the source's key-frame guess; refined here to the
 // mesh limit 34.9188 (see Info()).
@@ -84,10 +84,10 @@ class AcrobotSwingup {
                           g_ == 9.81 && u_max_ == 20 && T_ == 2;
     if (defaults) {
       info.has_reference = true;
-      // problems.md gives 34.93 +- 0.01, a Richardson estimate from N = 20,
-      // 40, 80, which are not yet in the asymptotic range (differences 0.203,
-      // 0.044, then 4e-4 from 80 to 160). Reproduced here: 34.67115 (N = 20),
-      // 34.87434 (N = 40); refined: 34.91780, 34.91847, 34.91868, 34.91874
+      // problems/README.md gives 34.93 +- 0.01, a Richardson estimate from N =
+      // 20, 40, 80, which are not yet in the asymptotic range (differences
+      // 0.203, 0.044, then 4e-4 from 80 to 160). Reproduced here: 34.67115 (N =
+      // 20), 34.87434 (N = 40); refined: 34.91780, 34.91847, 34.91868, 34.91874
       // at N = 100, 120, 160, 200 (same local optimum from the key frames;
       // at N = 80 Ipopt from the key frames reaches another one, 63.370), so
       // the mesh limit is 34.9188, 0.011 below 34.93.
@@ -96,7 +96,7 @@ class AcrobotSwingup {
       info.reference.source =
           "computed: separated Hermite-Simpson + Ipopt from the key frames, "
           "N = 100-200 -> 34.9178-34.91874, h^4 extrapolation 34.91879 "
-          "(problems.md s.14 quotes 34.93 +- 0.01 from N = 20/40/80)";
+          "(problems/README.md s.14 quotes 34.93 +- 0.01 from N = 20/40/80)";
       info.reference.tolerance = 1e-5;
     }
     return info;

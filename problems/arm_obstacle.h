@@ -1,5 +1,5 @@
 // arm-obstacle: a planar two-link arm reaching around a disc in its
-// workspace; ../shared/problems.md section B (obstacle problems).
+// workspace; problems/README.md, entry B (obstacle problems).
 //
 //   x = (q_1, q_2, w_1, w_2): shoulder angle (from the x axis), elbow angle
 //   (relative to link 1), and their rates; u = (alpha_1, alpha_2), the joint

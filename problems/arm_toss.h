@@ -1,5 +1,5 @@
 // Motion optimization of a planar 3-link arm, the lecture's "tossing
-// objects": ../shared/problems.md section A1.
+// objects": problems/README.md, entry A1.
 //
 // The lecture's stacked inverse kinematics coupled by smoothness, written as
 // an OCP on joint angles with double-integrator dynamics so that every
@@ -31,7 +31,7 @@
 // identity (exact for the continuous problem, where theta' is the state
 // omega):  c1 |theta(0) - theta~|^2 = c1 |theta(T) - theta~|^2
 //          - int_0^T 2 c1 (theta - theta~)^T omega dt.
-// Reference: COMPUTED by this project (problems.md: none published).
+// Reference: COMPUTED by this project (problems/README.md: none published).
 #ifndef TRAJBENCH_PROBLEMS_ARM_TOSS_H_
 #define TRAJBENCH_PROBLEMS_ARM_TOSS_H_
 

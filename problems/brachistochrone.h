@@ -1,4 +1,4 @@
-// Brachistochrone: Bryson & Ho 1975; ../shared/problems.md section 4, in
+// Brachistochrone: Bryson & Ho 1975; problems/README.md, entry 4, in
 // its two sourced versions (parameter `version`):
 //   dymos (default; dymos/examples/brachistochrone, y up):
 //     x' = v sin theta, y' = -v cos theta, v' = g cos theta, g = 9.80665,
@@ -103,10 +103,11 @@ class Brachistochrone {
     info.reference.objective = phi_f_ / w_;
     info.reference.kind = ReferenceKind::kAnalytic;
     info.reference.source =
-        psopt_ ? "cycloid, tf* = phi_f sqrt(R/g) (problems.md s.4; PSOPT "
-                 "0.8247591)"
-               : "cycloid, tf* = phi_f sqrt(R/g) (problems.md s.4; Dymos "
-                 "1.8016)";
+        psopt_
+            ? "cycloid, tf* = phi_f sqrt(R/g) (problems/README.md s.4; PSOPT "
+              "0.8247591)"
+            : "cycloid, tf* = phi_f sqrt(R/g) (problems/README.md s.4; Dymos "
+              "1.8016)";
     info.reference.tolerance = 1e-11;
     return info;
   }

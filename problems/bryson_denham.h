@@ -1,5 +1,5 @@
 // Bryson-Denham, the state-constrained double integrator: Bryson & Ho 1975,
-// pp. 120-123; ../shared/problems.md section D3.
+// pp. 120-123; problems/README.md, entry D3.
 //
 //   x' = v, v' = u, t in [0, 1] fixed,
 //   x(0) = 0, v(0) = 1, x(1) = 0, v(1) = -1,
@@ -73,7 +73,7 @@ class BrysonDenham {
     info.reference.kind = ReferenceKind::kAnalytic;
     info.reference.source =
         "Bryson & Ho 1975 closed form: J* = 4/(9l) for l <= 1/6 "
-        "(problems.md D3; PSOPT 3.999539 at 50 Legendre nodes)";
+        "(problems/README.md D3; PSOPT 3.999539 at 50 Legendre nodes)";
     info.reference.tolerance = 1e-12;
     return info;
   }

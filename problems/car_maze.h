@@ -1,5 +1,5 @@
 // car-maze: the lecture's kinematic car through a maze of pillars;
-// ../shared/problems.md section B (obstacle problems).
+// problems/README.md, entry B (obstacle problems).
 //
 //   x = (p_x, p_y, theta), u = (v, s), 0 <= v <= 2 m/s, |s| <= 0.6 rad,
 //   x' = (v cos theta, v sin theta, (v / L) tan s), L = 1 m,

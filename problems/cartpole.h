@@ -1,5 +1,5 @@
 // Cart-pole swing-up, minimum force squared: Kelly 2017, cart-pole section;
-// ../shared/problems.md section 12 (parameters of Kelly's paper script).
+// problems/README.md, entry 12 (parameters of Kelly's paper script).
 //
 // States (x, q, x', q'): cart position, pole angle from hanging down, and
 // their rates. Control u: horizontal force on the cart, |u| <= u_max.
@@ -69,7 +69,7 @@ class Cartpole {
       info.reference.kind = ReferenceKind::kComputed;
       info.reference.source =
           "separated Hermite-Simpson + Ipopt, N = 200-400, linear guess "
-          "(problems.md s.12)";
+          "(problems/README.md s.12)";
       info.reference.tolerance = 1e-6;
     }
     return info;

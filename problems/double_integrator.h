@@ -1,5 +1,5 @@
 // Double integrator, minimum energy ("block move"): Kelly 2017, section 2;
-// ../shared/problems.md section D1.
+// problems/README.md, entry D1.
 //
 //   x' = v, v' = u, t in [0, T], x(0) = v(0) = 0, x(T) = d, v(T) = 0,
 //   J = int_0^T u^2 dt.

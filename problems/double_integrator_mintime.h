@@ -1,6 +1,6 @@
 // Double integrator, minimum time (bang-bang): CTDirect.jl
 // test/problems/double_integrator.jl::double_integrator_mintf;
-// ../shared/problems.md section D2.
+// problems/README.md, entry D2.
 //
 //   x' = v, v' = u, |u| <= a (a = 1), x(0) = v(0) = 0, x(tf) = d (= 1),
 //   v(tf) = 0, tf free (CTDirect: tf >= 0.05), J = tf.
@@ -58,7 +58,7 @@ class DoubleIntegratorMinTime {
     info.x0_lower = info.x0_upper = {0.0, 0.0};
     info.xf_lower = info.xf_upper = {d_, 0.0};
     info.default_intervals = 20;
-    // Default guess: the Dymos flying robot's per axis (problems.md D2;
+    // Default guess: the Dymos flying robot's per axis (problems/README.md D2;
     // CTDirect's package default is UNVERIFIED): x linear 0 -> d, v = 0,
     // u linear a -> -a, duration 1.
     info.guess_times = {0.0, 1.0};
@@ -68,7 +68,7 @@ class DoubleIntegratorMinTime {
     info.reference.objective = 2 * std::sqrt(d_ / a_);
     info.reference.kind = ReferenceKind::kAnalytic;
     info.reference.source =
-        "tf* = 2 sqrt(d/a) (problems.md D2; CTDirect mintf 2.0)";
+        "tf* = 2 sqrt(d/a) (problems/README.md D2; CTDirect mintf 2.0)";
     info.reference.tolerance = 1e-12;
     return info;
   }

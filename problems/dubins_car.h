@@ -1,5 +1,5 @@
 // Dubins reorientation, the kinematic bicycle at constant speed:
-// ../shared/problems.md section 16a (the analytic variant of A2).
+// problems/README.md, entry 16a (the analytic variant of A2).
 //
 //   x' = cos theta, y' = sin theta, theta' = u, |u| <= 1 (v = 1, wheelbase
 //   1, |steer| <= pi/4, u = tan(steer)), minimum turning radius R = 1,
@@ -7,7 +7,7 @@
 // Analytic (Dubins 1957): the shortest word is LSL, a left arc of pi/4, a
 // straight segment of 3 sqrt(2), a left arc of pi/4:
 //   tf* = pi/2 + 3 sqrt(2) = 5.81343701391.
-// Parameter target = uturn gives the second instance of problems.md,
+// Parameter target = uturn gives the second instance of problems/README.md,
 // (0, 4, pi): LSL with two half-turns, tf* = pi + 2.
 // Bang-singular-bang: the straight segment is a singular arc (u = 0) with
 // switches at t = a and tf - a; a direct method's u chatters there.
@@ -58,7 +58,7 @@ class DubinsCar {
     info.control_names = {"u"};
     info.control_units = {"rad/s"};
     info.free_final_time = true;
-    // Default guess (problems.md, suggested): straight line, tf = |dp|.
+    // Default guess (problems/README.md, suggested): straight line, tf = |dp|.
     info.final_time = std::hypot(target_[0], target_[1]);
     info.final_time_min = 0.0;  // No bounds in the source.
     info.final_time_max = kInfinity;
@@ -73,8 +73,9 @@ class DubinsCar {
     info.reference.objective = 2 * arc_ + straight_;
     info.reference.kind = ReferenceKind::kAnalytic;
     info.reference.source =
-        uturn_ ? "Dubins 1957, LSL: tf* = pi + 2 (problems.md 16a)"
-               : "Dubins 1957, LSL: tf* = pi/2 + 3 sqrt(2) (problems.md 16a)";
+        uturn_ ? "Dubins 1957, LSL: tf* = pi + 2 (problems/README.md 16a)"
+               : "Dubins 1957, LSL: tf* = pi/2 + 3 sqrt(2) (problems/README.md "
+                 "16a)";
     info.reference.tolerance = 1e-11;
     return info;
   }

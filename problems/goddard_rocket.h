@@ -1,5 +1,5 @@
 // Goddard rocket, COPS 3.0 problem 10 (MadNLP/COPSBenchmark.jl
-// ext/COPSBenchmarkJuMP/rocket.jl): ../shared/problems.md section 7.
+// ext/COPSBenchmarkJuMP/rocket.jl): problems/README.md, entry 7.
 //
 // States h (altitude), v (velocity), m (mass); control T (thrust). With
 // h0 = v0 = m0 = g0 = 1, Tc = 3.5, hc = 500, vc = 620, mc = 0.6 and
@@ -86,7 +86,7 @@ class GoddardRocket {
       info.reference.kind = ReferenceKind::kVerifiedSource;
       info.reference.source =
           "COPS 3.0 rocket, trapezoidal, nh = 400: h(tf) = 1.01283 "
-          "(COPSBenchmark.jl test/runtests.jl; problems.md s.7)";
+          "(COPSBenchmark.jl test/runtests.jl; problems/README.md s.7)";
       // A trapezoidal value at nh = 400, quoted to 6 digits; the source's
       // own test checks it at rtol 1e-4 (this project's trapezoid at
       // nh = 400: 1.0128366; Hermite-Simpson: 1.01284 +- 3e-6).

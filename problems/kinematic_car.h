@@ -1,5 +1,5 @@
 // The lecture's kinematic car (Pepy, Lambert and Mounier 2006):
-// ../shared/problems.md section A2.
+// problems/README.md, entry A2.
 //
 //   x = (p_x, p_y, theta), u = (v, s): forward speed and steering angle,
 //   x' = (v cos theta, v sin theta, (v / L) tan s), L = 1 m,
@@ -9,15 +9,15 @@
 // tan s is singular at |s| = pi/2, where an evaluation is an evaluation
 // error. Parameter steer_limit (default none) adds |s| <= steer_limit.
 // Reference: COMPUTED by this project (none published), and only for the
-// variant steer_limit = pi/4 (the steering bound of problems.md 16a). The
-// default problem has no minimizer: the cost of steering is r/2 s^2, bounded
-// for |s| < pi/2, while the yaw rate (v/L) tan s is not, so the car can turn
-// in an arbitrarily short time at vanishing cost. Its infimum is a straight
-// drive of length d = sqrt(13)/1.002 between two instant turns,
-// 0.001 d^2 + (sqrt(13) - d)^2 / 2 = 0.012975, and Hermite-Simpson
-// approaches it from above by steering near pi/2 at the interval midpoints
-// (0.015874, 0.014660, 0.013709 at N = 25, 50, 200; the knot steering stays
-// below 0.06 rad while theta turns by pi/2).
+// variant steer_limit = pi/4 (the steering bound of problems/README.md 16a).
+// The default problem has no minimizer: the cost of steering is r/2 s^2,
+// bounded for |s| < pi/2, while the yaw rate (v/L) tan s is not, so the car can
+// turn in an arbitrarily short time at vanishing cost. Its infimum is a
+// straight drive of length d = sqrt(13)/1.002 between two instant turns, 0.001
+// d^2 + (sqrt(13) - d)^2 / 2 = 0.012975, and Hermite-Simpson approaches it from
+// above by steering near pi/2 at the interval midpoints (0.015874, 0.014660,
+// 0.013709 at N = 25, 50, 200; the knot steering stays below 0.06 rad while
+// theta turns by pi/2).
 #ifndef TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
 #define TRAJBENCH_PROBLEMS_KINEMATIC_CAR_H_
 

@@ -1,4 +1,4 @@
-// Scalar LQR: ../shared/problems.md section C1.
+// Scalar LQR: problems/README.md, entry C1.
 //
 //   x' = u, x(0) = x0 (= 1), t in [0, T] (T = 1), x(T) free,
 //   J = 1/2 int_0^T (x^2 + u^2) dt.
@@ -58,7 +58,8 @@ class LqrScalar {
     info.reference.objective = x0_ * x0_ * std::tanh(T_) / 2;
     info.reference.kind = ReferenceKind::kAnalytic;
     info.reference.source =
-        "J* = x0^2 tanh(T) / 2, Riccati p = tanh(T - t) (problems.md C1)";
+        "J* = x0^2 tanh(T) / 2, Riccati p = tanh(T - t) (problems/README.md "
+        "C1)";
     info.reference.tolerance = 1e-12;
     return info;
   }

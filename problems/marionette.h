@@ -1,7 +1,7 @@
 // A marionette: Newton's second law for a planar chain of point masses on
 // stiff springs, driven by its handle (the puppet string), the case for the
 // lecture's implicit simulation G_i = M x''_i - F(x_i, u_i) = 0:
-// ../shared/problems.md section A3.
+// problems/README.md, entry A3.
 //
 // n = 10 masses m = 0.05 kg hanging from a handle; consecutive masses (and
 // the handle and the first mass) joined by springs of rest length

@@ -1,11 +1,11 @@
 // Single pendulum swing-up: OptimTraj demo/simplePendulum (MAIN.m,
-// dynamics.m); ../shared/problems.md section 13.
+// dynamics.m); problems/README.md, entry 13.
 //
 //   q'' = -c q' - k sin q + u, k = 1, c = 0.1 (normalized),
 //   |q| <= 2 pi, |u| <= 5, (q, q')(0) = 0, (q, q')(tf) = (pi, 0),
 //   tf free in [0.5, 2.5], J = int_0^tf u^2 dt.
-// Reference COMPUTED (problems.md): J* ~ 8.802484 at tf* = 2.5 (the upper
-// bound is active; HS 8.8024872 at N = 20, 8.8024843 at N = 40).
+// Reference COMPUTED (problems/README.md): J* ~ 8.802484 at tf* = 2.5 (the
+// upper bound is active; HS 8.8024872 at N = 20, 8.8024843 at N = 40).
 #ifndef TRAJBENCH_PROBLEMS_PENDULUM_SWINGUP_H_
 #define TRAJBENCH_PROBLEMS_PENDULUM_SWINGUP_H_
 
@@ -72,7 +72,7 @@ class PendulumSwingup {
       info.reference.kind = ReferenceKind::kComputed;
       info.reference.source =
           "separated Hermite-Simpson, 8.8024872 (N = 20), 8.8024843 (N = 40), "
-          "tf* = 2.5 on its bound (problems.md s.13)";
+          "tf* = 2.5 on its bound (problems/README.md s.13)";
       // Quoted to 7 digits, N = 40 value; about 1e-7 relative.
       info.reference.tolerance = 2e-7;
     }

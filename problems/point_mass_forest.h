@@ -1,5 +1,5 @@
 // point-mass-forest: a double integrator in the plane among discs;
-// ../shared/problems.md section B (obstacle problems).
+// problems/README.md, entry B (obstacle problems).
 //
 //   x = (p_x, p_y, v_x, v_y), u = (a_x, a_y), |a_i| <= 2 m/s^2,
 //   p' = v, v' = a, from (0, 0) at rest to (10, 10) at rest, T = 10 s,

@@ -1,11 +1,11 @@
 // Van der Pol oscillator, Bocop / control-toolbox variant: CTDirect.jl
-// test/problems/vanderpol.jl; ../shared/problems.md section 6a.
+// test/problems/vanderpol.jl; problems/README.md, entry 6a.
 //
 //   x1' = x2, x2' = eps w (1 - x1^2) x2 - w^2 x1 + u, w = eps = 1,
 //   t in [0, 2] fixed, x(0) = (1, 0), x(2) free, u unbounded,
 //   J = 1/2 int_0^2 (x1^2 + x2^2 + u^2) dt.
 //
-// Reference COMPUTED (problems.md): J* = 1.0478069 (separated Hermite-
+// Reference COMPUTED (problems/README.md): J* = 1.0478069 (separated Hermite-
 // Simpson: 1.0478078 at N = 20, 1.0478070 at N = 40, 1.04780691 at N = 80);
 // CTDirect's 1.047921 is a coarse-grid value (rtol 1e-2 in its test).
 #ifndef TRAJBENCH_PROBLEMS_VAN_DER_POL_H_
@@ -58,7 +58,7 @@ class VanDerPol {
     info.xf_upper = {kInfinity, kInfinity};
     info.default_intervals = 40;
     // Default guess: CTDirect's init=(), believed to be 0.1 for every
-    // variable (problems.md: UNVERIFIED).
+    // variable (problems/README.md: UNVERIFIED).
     info.guess_times = {0.0, 1.0};
     info.guess_states = {0.1, 0.1, 0.1, 0.1};
     info.guess_controls = {0.1, 0.1};
@@ -68,7 +68,7 @@ class VanDerPol {
       info.reference.kind = ReferenceKind::kComputed;
       info.reference.source =
           "separated Hermite-Simpson, N = 20/40/80 -> 1.0478078/1.0478070/"
-          "1.04780691 (problems.md 6a; CTDirect 1.047921, coarse)";
+          "1.04780691 (problems/README.md 6a; CTDirect 1.047921, coarse)";
       // Quoted to 8 digits (+-5e-8); this project's mesh limit,
       // 1.0478069082 (N = 320), is 8e-9 from it.
       info.reference.tolerance = 5e-8;

@@ -1,5 +1,5 @@
 // Zermelo's navigation problem, Betts' test set zrml01 (zrmlin.f,
-// zrmlde.f; "Example 1, p. 77 in Bryson & Ho"): ../shared/problems.md
+// zrmlde.f; "Example 1, p. 77 in Bryson & Ho"): problems/README.md
 // section 5.
 //
 //   x' = V cos theta + k y = cos theta - y, y' = V sin theta = sin theta
@@ -12,7 +12,7 @@
 //   x(t) = x0 - (asinh s - asinh s0) - (y0 + sqrt(1 + s0^2)) t
 //          + F(s) - F(s0),  F(s) = (s sqrt(1 + s^2) + asinh s) / 2,
 // and x(tf) = y(tf) = 0 fix (s0, tf), solved here by Newton's method:
-// tf* = 5.26493206591 (theta0 = 105.51 deg). problems.md: computed
+// tf* = 5.26493206591 (theta0 = 105.51 deg). problems/README.md: computed
 // independently, no published number for this data (UNVERIFIED against
 // Betts' own table); with Bryson & Ho's (3.66, -1.86) the same computation
 // gives 5.45786526 against their 5.46.
@@ -79,7 +79,8 @@ class Zermelo {
       info.reference.objective = tf_;
       info.reference.kind = ReferenceKind::kAnalytic;
       info.reference.source =
-          "PMP extremal tan theta = s0 + t, solved by Newton (problems.md "
+          "PMP extremal tan theta = s0 + t, solved by Newton "
+          "(problems/README.md "
           "s.5: 5.26493206591; UNVERIFIED against Betts' table)";
       info.reference.tolerance = 1e-11;
     }
@@ -121,7 +122,7 @@ class Zermelo {
   }
 
   // Newton on (s0, tf) for x(tf) = y(tf) = 0, from theta0 = 105.5 deg and
-  // tf = 5.26 (problems.md's extremal for the default data).
+  // tf = 5.26 (problems/README.md's extremal for the default data).
   bool SolvePmp() {
     double s0 = std::tan(105.5 * M_PI / 180), tf = 5.26;
     for (int it = 0; it < 50; ++it) {

@@ -67,7 +67,7 @@ expect 2 "grid: knot times must be strictly increasing (at knot 2)" -- \
   "${solve[@]}" --grid 0,0.5,0.4,1
 expect 0 "Solve_Succeeded" -- "${solve[@]}" --option double-integrator.distance=2 --option ipopt.mu_strategy=adaptive
 
-# One JSON object with the metric names of design.md section 5.
+# One JSON object with the metric names of results/SCHEMA.md.
 json=$("$bin" "${solve[@]}" --json --option double-integrator.distance=2)
 if ! python3 - "$json" <<'PY'
 import json, sys

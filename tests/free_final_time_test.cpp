@@ -21,9 +21,10 @@ host::RunResult Solve(const std::string& problem,
 
 const char* const kPsopt = "brachistochrone.version=psopt";
 
-// Brachistochrone (PSOPT data, problems.md section 4): t_f* = 0.824759143157.
-// The optimum is smooth, so Hermite-Simpson's t_f error falls as h^4: it
-// drops by at least 10x (2^4 = 16 in the limit) from N = 10 to N = 20.
+// Brachistochrone (PSOPT data, problems/README.md section 4): t_f* =
+// 0.824759143157. The optimum is smooth, so Hermite-Simpson's t_f error falls
+// as h^4: it drops by at least 10x (2^4 = 16 in the limit) from N = 10 to N
+// = 20.
 TEST(FreeFinalTime, HermiteSimpsonBrachistochroneConvergesToTheCycloid) {
   const double tf_star = 0.824759143157;
   host::RunResult coarse =

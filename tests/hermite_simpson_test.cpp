@@ -38,7 +38,7 @@ double MaxKnotStateDifference(const Trajectory& a, const Trajectory& b) {
 }
 
 // Hermite-Simpson is exact on the double integrator at any N: the optimal
-// states are cubic and u^2 is quadratic (problems.md D1).
+// states are cubic and u^2 is quadratic (problems/README.md D1).
 TEST(HermiteSimpsonSolve, DoubleIntegratorReachesTheAnalyticOptimum) {
   host::RunResult r = Solve("double-integrator", 10);
   ASSERT_EQ(r.status, SolveStatus::kSolved) << r.native_message << r.error;
@@ -58,7 +58,8 @@ TEST(HermiteSimpsonSolve, DoubleIntegratorReachesTheAnalyticOptimum) {
   EXPECT_LT(r.metrics.state_error, 1e-6);
 }
 
-// problems.md section 12: 58.807666 at N = 100 from the straight-line guess.
+// problems/README.md section 12: 58.807666 at N = 100 from the straight-line
+// guess.
 TEST(HermiteSimpsonSolve, CartpoleFromTheStraightLine) {
   host::RunResult r = Solve("cartpole", 100);
   ASSERT_EQ(r.status, SolveStatus::kSolved) << r.native_message << r.error;
@@ -93,7 +94,7 @@ TEST(HermiteSimpsonCompressed, CartpoleMatchesTheSeparatedForm) {
               1e-4 * sep.metrics.dense_defect_max);
 }
 
-// An active state bound x <= 1/9 (bryson-denham, problems.md D3): the
+// An active state bound x <= 1/9 (bryson-denham, problems/README.md D3): the
 // separated form bounds its midpoint-state variables; the compressed one
 // holds the same bound through its rows on x_c. Same optimum, J = 4
 // (exactly representable at N = 30, see tests/problems/problems_test.cpp).

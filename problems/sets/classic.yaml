@@ -1,6 +1,6 @@
 name: classic
 description: >-
-  The classic references of ../shared/problems.md (sections C1, D1-D3, 4-7,
+  The classic references of problems/README.md (sections C1, D1-D3, 4-7,
   12-14, 16a), at their default grids, with the sourced parameter variants.
 problems:
   - problem: double-integrator

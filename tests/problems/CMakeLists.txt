@@ -1,4 +1,4 @@
-# Every problem of the library against its reference (problems.md), through
+# Every problem of the library against its reference (problems/README.md), through
 # the harness (host::RunOne), and the problem sets in problems/sets/.
 find_package(yaml-cpp REQUIRED)
 add_executable(trajbench_problems_tests problems_test.cpp marionette_test.cpp)

@@ -1,5 +1,5 @@
-// Every problem of the library reproduces its reference (problems.md) with
-// Hermite-Simpson and Ipopt, through the harness (host::RunOne): analytic
+// Every problem of the library reproduces its reference (problems/README.md)
+// with Hermite-Simpson and Ipopt, through the harness (host::RunOne): analytic
 // references to 1e-6 relative, with the state error against the analytic
 // trajectory; the others within the tolerance their source supports. The
 // grids are chosen from measured convergence (the figures are in the
@@ -254,8 +254,8 @@ TEST(ProblemReference, GoddardRocketHermiteSimpson) {
 }
 
 // 13. COMPUTED 8.802484 with tf* = 2.5 on its bound; measured 8.80248690,
-// 8.80248400, 8.80248382 at N = 20, 40, 80 (problems.md's own: 8.8024872,
-// 8.8024843 at N = 20, 40).
+// 8.80248400, 8.80248382 at N = 20, 40, 80 (problems/README.md's
+// own: 8.8024872, 8.8024843 at N = 20, 40).
 TEST(ProblemReference, PendulumSwingup) {
   host::RunResult r = Solve("pendulum-swingup", 40, {}, 1e-12);
   EXPECT_SOLVED(r);
@@ -264,7 +264,7 @@ TEST(ProblemReference, PendulumSwingup) {
   EXPECT_TRUE(r.metrics.feasible);
 }
 
-// 14. problems.md's own figures at N = 20 and 40 are reproduced to 1e-7;
+// 14. problems/README.md's own figures at N = 20 and 40 are reproduced to 1e-7;
 // its estimate 34.93 +- 0.01 is not: finer grids converge to 34.9188 (see
 // acrobot_swingup.h), the reference used here, reached at N = 160 to 3e-6.
 TEST(ProblemReference, AcrobotSwingup) {

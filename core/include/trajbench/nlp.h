@@ -1,4 +1,4 @@
-// The NLP contract (design.md section 4), shaped like Ipopt's TNLP so that a
+// The NLP contract, shaped like Ipopt's TNLP so that a
 // solver plugin is a thin adapter:
 //
 //   min_z f(z)  s.t.  z_l <= z <= z_u,  g_l <= g(z) <= g_u,

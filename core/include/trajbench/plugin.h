@@ -1,4 +1,4 @@
-// The plugin boundary (design.md section 2).
+// The plugin boundary.
 //
 // A plugin library exports exactly one symbol, the C function
 //

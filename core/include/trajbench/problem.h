@@ -1,4 +1,4 @@
-// The continuous-time optimal control problem (design.md section 3):
+// The continuous-time optimal control problem:
 //
 //   min  Phi(t_f, x(t_f)) + int_{t_0}^{t_f} L(t, x, u) dt
 //   s.t. x' = f(t, x, u),               dynamics
@@ -31,7 +31,7 @@
 
 namespace trajbench {
 
-// Where a reference value comes from (../shared/problems.md's kinds).
+// Where a reference value comes from (problems/README.md's kinds).
 enum class ReferenceKind {
   kAnalytic,        // A closed form.
   kVerifiedSource,  // Read from a named source, with its discretization.
@@ -49,7 +49,7 @@ struct Reference {
   double tolerance = 0.0;
 };
 
-// What a sampling-based planner needs of a problem (design.md section 3's
+// What a sampling-based planner needs of a problem (its
 // "planning view"): a configuration space made of some state components, the
 // obstacles, and the goal region. Geometry is not repeated here: the
 // obstacles are path constraints of the problem, c_j(t, x, u) <= 0, in smooth

@@ -2,9 +2,9 @@
 //
 // EvalStatus is what one evaluation (of a problem function or of an NLP
 // function) returns across the plugin boundary instead of throwing.
-// SolveStatus is the one status enum of all solvers (design.md section 5);
-// each solver plugin maps its native codes onto it and keeps the native code
-// and message beside it.
+// SolveStatus is the one status enum of all solvers (results/SCHEMA.md,
+// status); each solver plugin maps its native codes onto it and keeps the
+// native code and message beside it.
 #ifndef TRAJBENCH_STATUS_H_
 #define TRAJBENCH_STATUS_H_
 

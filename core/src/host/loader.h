@@ -1,6 +1,6 @@
 // Finds, checks and loads plugin libraries, and creates plugin instances.
 //
-// Search order (design.md section 2): every --plugin-dir given, then each
+// Search order (README.md, "The command"): every --plugin-dir given, then each
 // entry of TRAJBENCH_PLUGIN_PATH (colon-separated), then
 // <directory of the executable>/../lib/trajbench/plugins. Every file named
 // *.so in those directories is tried. A library is loaded with

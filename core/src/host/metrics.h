@@ -1,4 +1,4 @@
-// What the harness measures on a returned trajectory (design.md section 5).
+// What the harness measures on a returned trajectory (results/SCHEMA.md).
 // The same code for every method: it reads only the problem and the
 // trajectory with its interpolant, never what a solver or transcription
 // says about itself.

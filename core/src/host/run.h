@@ -115,7 +115,7 @@ std::string CapabilityGap(const ProblemInfo& info,
 // throws all come back as a status with a message.
 RunResult RunOne(const Registry& registry, const RunSpec& spec);
 
-// Every metric of design.md section 5 under its name, with the run's
+// Every metric of results/SCHEMA.md under its name, with the run's
 // parameters, options and provenance. NaN becomes null.
 nlohmann::json ToJson(const RunResult& result);
 // A readable block of the same.
