@@ -26,6 +26,7 @@ install(DIRECTORY include/trajbench DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 add_library(trajbench_host STATIC
   src/host/compare.cpp
   src/host/convergence.cpp
+  src/host/isolate.cpp
   src/host/loader.cpp
   src/host/metrics.cpp
   src/host/provenance.cpp

@@ -9,6 +9,16 @@ foreach(broken bad_abi bad_build_tag no_entry throwing_factory)
     SOURCES plugins/${broken}.cpp
     OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
 endforeach()
+# Libraries that crash, exit or hang at load (Loading::kIsolated).
+set(load_faults crash_at_load exit_at_load hang_at_load)
+foreach(fault IN LISTS load_faults)
+  list(FIND load_faults ${fault} index)
+  math(EXPR code "${index} + 1")
+  trajbench_add_plugin(broken_${fault}
+    SOURCES plugins/load_faults.cpp
+    OUTPUT_DIRECTORY ${TRAJBENCH_BROKEN_PLUGIN_DIR})
+  target_compile_definitions(broken_${fault} PRIVATE LOAD_FAULT=${code})
+endforeach()
 
 # Plugins that crash, hang, exhaust memory and return NaN, for the suite
 # runner's isolation tests; also kept out of the default plugin directory.
@@ -85,6 +95,12 @@ add_test(NAME harness_suite_runner
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
 # The runner starts its own workers (up to 2) and measures nothing timed.
 set_tests_properties(harness_suite_runner PROPERTIES PROCESSORS 2)
+# A private single-node Slurm cluster (munged, slurmctld, slurmd) runs a
+# suite as a job array through scripts/cluster/slurm-array.sh.
+add_test(NAME slurm_cluster
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_cluster PROPERTIES PROCESSORS 2 TIMEOUT 900)
 add_test(NAME measurement_scripts
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})

@@ -4,6 +4,8 @@
 set -uo pipefail
 bin=$1
 broken=$(dirname "$(dirname "$bin")")/tests/broken_plugins
+# Three of them crash, exit or hang at load: a second is enough to wait.
+export TRAJBENCH_LOAD_TIMEOUT=1
 failures=0
 
 expect() {  # expect CODE PATTERN -- ARGS...

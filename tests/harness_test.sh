@@ -292,6 +292,20 @@ else
 fi
 "$bin" merge "$tmp/merged.db" "$tmp/s1.db" 2>/dev/null && ok "merging identical rows again" ||
   fail "merging the same shard twice"
+# A partial shard set is refused (a shard missing, one unfinished) unless
+# --partial; nothing is created.
+cp "$tmp/s2.db" "$tmp/s2i.db"
+q "$tmp/s2i.db" "UPDATE experiments SET state = 'interrupted'"
+"$bin" merge "$tmp/part.db" "$tmp/s1.db" "$tmp/s2i.db" >"$tmp/part.err" 2>&1
+rc=$?
+[ "$rc" = 2 ] && [ ! -e "$tmp/part.db" ] &&
+  grep -q "the shard set is not complete; nothing merged" "$tmp/part.err" &&
+  grep -q "suite grid in 3 shards: 2/3 interrupted, 3/3 missing" "$tmp/part.err" &&
+  ok "a partial shard set is refused, naming the shards" || fail "partial shards: rc $rc, $(cat "$tmp/part.err")"
+"$bin" merge "$tmp/part.db" "$tmp/s1.db" "$tmp/s2i.db" --partial >"$tmp/part.err" 2>&1 &&
+  [ "$(q "$tmp/part.db" "SELECT COUNT(*) FROM runs")" -gt "$s1" ] &&
+  grep -q "merging an incomplete shard set (--partial)" "$tmp/part.err" &&
+  ok "--partial merges it, saying so" || fail "merge --partial: $(cat "$tmp/part.err")"
 if "$bin" merge "$tmp/merged.db" "$tmp/all.db" 2>"$tmp/merge.err"; then
   fail "merging different results under the same keys succeeded"
 else
@@ -472,6 +486,78 @@ if "$src/scripts/baseline" compare "$tmp/all.db" "$tmp/baseline.json" >"$tmp/bl.
 else
   grep -q "status solved -> iteration_limit" "$tmp/bl.out" && ok "baseline: a lost solve fails" ||
     fail "baseline output: $(cat "$tmp/bl.out")"
+fi
+
+# Plugin code never runs in the runner: libraries that crash, exit or hang
+# at load are listed and the run goes on; a problem whose constructor
+# crashes while the suite is read is an error naming it.
+broken=$build/tests/broken_plugins
+cat >"$tmp/loadfault.yaml" <<'EOF'
+problems:
+  - problem: double-integrator
+    intervals: 10
+transcriptions: [hermite-simpson]
+solvers: [ipopt]
+EOF
+TRAJBENCH_LOAD_TIMEOUT=1 "$bin" run "$tmp/loadfault.yaml" --plugin-dir "$broken" \
+  --db "$tmp/loadfault.db" >"$tmp/lf.log" 2>&1
+rc=$?
+n=$(q "$tmp/loadfault.db" "SELECT COUNT(*) FROM runs WHERE status = 'solved'" 2>/dev/null)
+if [ "$rc" -eq 0 ] && [ "$n" = 1 ] &&
+  grep -q "broken_crash_at_load.so not loaded: at load or in its entry point, the library crashed with signal 11" "$tmp/lf.log" &&
+  grep -q "broken_exit_at_load.so not loaded: .*exited with code 0 without an answer" "$tmp/lf.log" &&
+  grep -q "broken_hang_at_load.so not loaded: .*no answer within 1 s" "$tmp/lf.log"; then
+  ok "libraries that crash, exit or hang at load: listed, the run goes on"
+else
+  fail "load faults: rc $rc, $n solved: $(cat "$tmp/lf.log")"
+fi
+sed 's/^transcriptions/  - problem: crash-in-constructor\ntranscriptions/' \
+  "$tmp/loadfault.yaml" >"$tmp/ctor.yaml"
+"$bin" run "$tmp/ctor.yaml" --plugin-dir "$faults" --db "$tmp/ctor.db" >"$tmp/ctor.log" 2>&1
+rc=$?
+if [ "$rc" -eq 1 ] && [ ! -e "$tmp/ctor.db" ] &&
+  grep -q "ctor.yaml: reading the suite runs plugin code .* crashed with signal 11 (Segmentation fault) (in problem 'crash-in-constructor')" "$tmp/ctor.log"; then
+  ok "a problem constructor that crashes at suite load is an error naming it"
+else
+  fail "constructor crash: rc $rc: $(cat "$tmp/ctor.log")"
+fi
+
+# One runner per database: the second is refused with the first one's pid,
+# and the first goes on.
+"$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
+  --db "$tmp/locked.db" --jobs 1 >"$tmp/first.log" 2>&1 &
+first=$!
+wait_rows "$tmp/locked.db" 1
+"$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
+  --db "$tmp/locked.db" --resume >"$tmp/second.log" 2>&1
+rc=$?
+wait "$first"
+rc1=$?
+if [ "$rc" -eq 1 ] && [ "$rc1" -eq 0 ] &&
+  grep -q "locked.db: another trajbench process (pid $first) is writing to this database" "$tmp/second.log" &&
+  [ "$(q "$tmp/locked.db" "SELECT COUNT(*) FROM runs")" = 10 ] && [ ! -e "$tmp/locked.db.lock" ]; then
+  ok "a second runner on one database is refused with the first's pid"
+else
+  fail "lock: second rc $rc, first rc $rc1: $(cat "$tmp/second.log")"
+fi
+
+# A full disk (a 300 kB tmpfs in a private mount namespace) stops the run
+# with a message that names it, keeps what is recorded and marks the
+# experiment failed.
+mkdir -p "$tmp/small" "$tmp/fullcopy"
+userns=""
+[ "$(id -u)" -eq 0 ] || userns="-Ur"
+unshare $userns -m sh -c 'mount -t tmpfs -o size=300k none "$1" && "$2" run "$3" --db "$1/full.db" --jobs 1 >"$4" 2>&1; echo $? >"$5"; cp "$1"/full.db* "$6"' \
+  sh "$tmp/small" "$bin" "$src/tests/suites/grid.yaml" "$tmp/full.log" "$tmp/full.rc" "$tmp/fullcopy"
+rc=$(cat "$tmp/full.rc" 2>/dev/null)
+state=$(q "$tmp/fullcopy/full.db" "SELECT state FROM experiments" 2>/dev/null)
+rows=$(q "$tmp/fullcopy/full.db" "SELECT COUNT(*) FROM runs" 2>/dev/null)
+if [ "$rc" = 1 ] && [ "$state" = failed ] && [ "${rows:-0}" -ge 1 ] &&
+  grep -q "cannot record a run: .*full.db: database or disk is full (.* bytes free in " "$tmp/full.log" &&
+  grep -q "stopped after $rows recorded runs, which stay recorded; experiment 1 marked failed" "$tmp/full.log"; then
+  ok "a full disk: named, $rows runs kept, experiment failed"
+else
+  fail "disk full: rc '$rc', state '$state', rows '$rows': $(cat "$tmp/full.log" 2>/dev/null)"
 fi
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

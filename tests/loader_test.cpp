@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "test_util.h"
+#include "trajbench/problem.h"
 
 namespace trajbench::host {
 namespace {
@@ -78,15 +79,55 @@ TEST(Loader, AThrowingFactoryBecomesAPluginErrorWithItsMessage) {
 }
 
 TEST(Loader, ADirectoryOfBrokenPluginsStillLoadsTheGoodOnes) {
-  Registry r;
+  // Isolated: three of the broken libraries crash, exit or hang at load,
+  // which in this process would end the test.
+  setenv("TRAJBENCH_LOAD_TIMEOUT", "1", 1);
+  Registry r(Loading::kIsolated);
   r.LoadAll({kBroken, TRAJBENCH_PLUGIN_DIR});
-  int broken = 0;  // bad_abi, bad_build_tag, no_entry.
+  unsetenv("TRAJBENCH_LOAD_TIMEOUT");
+  int broken = 0;  // bad_abi, bad_build_tag, no_entry; crash, exit, hang.
   for (const auto& f : r.failures()) broken += f.path.rfind(kBroken, 0) == 0;
-  EXPECT_EQ(broken, 3);
+  EXPECT_EQ(broken, 6);
   EXPECT_NE(r.Find(PluginKind::kSolver, "ipopt"), nullptr);
   EXPECT_NE(r.Find(PluginKind::kSolver, "throwing-solver"), nullptr);
   EXPECT_NE(r.Find(PluginKind::kProblem, "cartpole"), nullptr);
   EXPECT_EQ(r.searched().front(), kBroken);
+}
+
+TEST(Loader, ALibraryThatCrashesExitsOrHangsAtLoadIsAFailureWithItsReason) {
+  setenv("TRAJBENCH_LOAD_TIMEOUT", "1", 1);
+  Registry r(Loading::kIsolated);
+  r.LoadLibrary(kBroken + "/broken_crash_at_load.so");
+  r.LoadLibrary(kBroken + "/broken_exit_at_load.so");
+  r.LoadLibrary(kBroken + "/broken_hang_at_load.so");
+  unsetenv("TRAJBENCH_LOAD_TIMEOUT");
+  EXPECT_TRUE(r.plugins().empty());
+  EXPECT_EQ(FailureFor(r, "broken_crash_at_load.so"),
+            "at load or in its entry point, the library crashed with signal "
+            "11 (Segmentation fault)");
+  EXPECT_EQ(FailureFor(r, "broken_exit_at_load.so"),
+            "at load or in its entry point, the library exited with code 0 "
+            "without an answer");
+  EXPECT_EQ(FailureFor(r, "broken_hang_at_load.so"),
+            "at load or in its entry point, the library gave no answer "
+            "within 1 s and was killed (TRAJBENCH_LOAD_TIMEOUT sets the "
+            "limit)");
+}
+
+TEST(Loader, AnIsolatedRecordMatchesTheInProcessOneAndCreatesOnFirstUse) {
+  Registry isolated(Loading::kIsolated), direct;
+  isolated.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_problems.so");
+  direct.LoadLibrary(TRAJBENCH_PLUGIN_DIR "/trajbench_problems.so");
+  ASSERT_EQ(isolated.plugins().size(), direct.plugins().size());
+  for (size_t i = 0; i < direct.plugins().size(); ++i) {
+    EXPECT_EQ(isolated.plugins()[i].ToJson(), direct.plugins()[i].ToJson());
+    EXPECT_EQ(isolated.plugins()[i].entry, nullptr);
+  }
+  const PluginRecord& rec = isolated.Require(PluginKind::kProblem, "cartpole");
+  auto problem = Registry::Create<Problem>(rec, {{"m_pole", "0.5"}});
+  EXPECT_EQ(problem->info().nx(), 4);
+  EXPECT_THROW(Registry::Create<Problem>(rec, {{"no_such_key", "1"}}),
+               UsageError);
 }
 
 TEST(Loader, SecondLibraryWithTheSameNameIsShadowed) {

@@ -23,6 +23,7 @@ struct HarnessCommands::State {
   bool no_trajectories = false;
   std::string merge_out;
   std::vector<std::string> merge_in;
+  bool merge_partial = false;
   std::string report_db, report_format = "md", report_out;
   std::string compare_a, compare_b, compare_format = "md", compare_out,
                                     compare_fail_on;
@@ -61,6 +62,8 @@ HarnessCommands::HarnessCommands(CLI::App& app,
   s_->merge = app.add_subcommand("merge", "Merge results databases");
   s_->merge->add_option("out", s_->merge_out, "Output database")->required();
   s_->merge->add_option("in", s_->merge_in, "Input databases")->required();
+  s_->merge->add_flag("--partial", s_->merge_partial,
+                      "Merge a shard set with shards missing or unfinished");
 
   s_->report = app.add_subcommand("report", "Tables from a results database");
   s_->report->add_option("db", s_->report_db, "Results database")->required();
@@ -99,7 +102,8 @@ std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
       return host::RunSuite(o);
     }
     if (s_->merge->parsed()) {
-      return host::MergeDatabases(s_->merge_out, s_->merge_in);
+      return host::MergeDatabases(s_->merge_out, s_->merge_in,
+                                  s_->merge_partial);
     }
     // Prints or writes a command's text output; false if it cannot.
     auto emit = [](const std::string& text, const std::string& path,

@@ -231,7 +231,9 @@ int main(int argc, char** argv) {
   // solve --json: plugins may print; the JSON keeps stdout to itself.
   int json_fd = -1;
   if (solve->parsed() && json) json_fd = trajbench::host::DivertStdout();
-  Registry registry;
+  // Each library read in a child process: one that crashes or hangs at load
+  // is listed as failed; the plugins a command uses load here on first use.
+  Registry registry(trajbench::host::Loading::kIsolated);
   registry.LoadAll(plugin_dirs);
   try {
     if (plugins->parsed()) return ListPlugins(registry, verbose);

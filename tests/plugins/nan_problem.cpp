@@ -1,5 +1,9 @@
 // A problem whose dynamics return NaN everywhere: a real solver (Ipopt)
-// cannot evaluate the NLP, and the run must be recorded as eval_error.
+// cannot evaluate the NLP, and the run must be recorded as eval_error. And
+// one whose constructor crashes: reading a suite that names it must end in
+// a message naming it, never in a crashed runner.
+#include <signal.h>
+
 #include <cmath>
 
 #include "trajbench/plugin.h"
@@ -56,6 +60,20 @@ class NanDynamics {
   bool AnalyticSolution(double, double*, double*) const { return false; }
 };
 
+class CrashInConstructor : public NanDynamics {
+ public:
+  static trajbench::PluginMeta Meta() {
+    trajbench::PluginMeta m = NanDynamics::Meta();
+    m.name = "crash-in-constructor";
+    m.description = "a problem whose constructor crashes (SIGSEGV)";
+    return m;
+  }
+  explicit CrashInConstructor(const trajbench::Options& o) : NanDynamics(o) {
+    raise(SIGSEGV);
+  }
+};
+
 }  // namespace
 
-TRAJBENCH_PLUGIN(trajbench::OcpProblem<NanDynamics>);
+TRAJBENCH_PLUGIN(trajbench::OcpProblem<NanDynamics>,
+                 trajbench::OcpProblem<CrashInConstructor>);

@@ -10,7 +10,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
+
+#include "host/isolate.h"
 
 namespace trajbench::host {
 
@@ -116,7 +119,123 @@ bool Registry::LoadDirectory(const std::string& dir) {
   return true;
 }
 
+nlohmann::json PluginRecord::ToJson() const {
+  nlohmann::json opts = nlohmann::json::array();
+  for (const OptionSpec& o : options) {
+    opts.push_back({{"name", o.name},
+                    {"type", std::string(OptionTypeName(o.type))},
+                    {"default", o.default_value},
+                    {"description", o.description},
+                    {"choices", o.choices}});
+  }
+  return {{"kind", static_cast<int>(kind)},
+          {"name", name},
+          {"version", version},
+          {"backend_version", backend_version},
+          {"description", description},
+          {"capabilities", capabilities},
+          {"max_variables", max_variables},
+          {"options", opts},
+          {"accepts_extra_options", accepts_extra_options},
+          {"path", path},
+          {"build_id", build_id}};
+}
+
+PluginRecord PluginRecord::FromJson(const nlohmann::json& j) {
+  PluginRecord r;
+  r.kind = static_cast<PluginKind>(j.at("kind").get<int>());
+  r.name = j.at("name").get<std::string>();
+  r.version = j.at("version").get<std::string>();
+  r.backend_version = j.at("backend_version").get<std::string>();
+  r.description = j.at("description").get<std::string>();
+  r.capabilities = j.at("capabilities").get<uint64_t>();
+  r.max_variables = j.at("max_variables").get<int64_t>();
+  for (const auto& o : j.at("options")) {
+    OptionSpec s;
+    s.name = o.at("name").get<std::string>();
+    s.type = OptionTypeFromName(o.at("type").get<std::string>());
+    s.default_value = o.at("default").get<std::string>();
+    s.description = o.at("description").get<std::string>();
+    s.choices = o.at("choices").get<std::vector<std::string>>();
+    r.options.push_back(std::move(s));
+  }
+  r.accepts_extra_options = j.at("accepts_extra_options").get<bool>();
+  r.path = j.at("path").get<std::string>();
+  r.build_id = j.at("build_id").get<std::string>();
+  return r;
+}
+
 void Registry::LoadLibrary(const std::string& path) {
+  if (loading_ == Loading::kInProcess) return LoadInProcess(path);
+  nlohmann::json described;
+  try {
+    described = RunIsolated(
+        [&] {
+          Registry local;
+          local.LoadInProcess(path);
+          nlohmann::json d = {{"plugins", nlohmann::json::array()},
+                              {"failures", nlohmann::json::array()}};
+          for (const PluginRecord& r : local.plugins_) {
+            d["plugins"].push_back(r.ToJson());
+          }
+          for (const LoadFailure& f : local.failures_) {
+            d["failures"].push_back({{"path", f.path}, {"reason", f.reason}});
+          }
+          return d;
+        },
+        IsolationTimeout());
+    for (const auto& f : described.at("failures")) {
+      failures_.push_back(
+          {f.at("path").get<std::string>(), f.at("reason").get<std::string>()});
+    }
+    for (const auto& r : described.at("plugins"))
+      Add(PluginRecord::FromJson(r));
+  } catch (const std::exception& e) {
+    failures_.push_back(
+        {path, std::string("at load or in its entry point, the library ") +
+                   e.what()});
+  }
+}
+
+void Registry::Add(PluginRecord r) {
+  if (const PluginRecord* first = Find(r.kind, r.name)) {
+    failures_.push_back({r.path, std::string(PluginKindName(r.kind)) + " '" +
+                                     r.name + "' is shadowed by the one in " +
+                                     first->path});
+    return;
+  }
+  plugins_.push_back(std::move(r));
+}
+
+const TrajbenchPluginEntryC& Registry::Entry(const PluginRecord& plugin,
+                                             std::shared_ptr<Library>* keep) {
+  if (plugin.entry != nullptr) {
+    *keep = plugin.library;
+    return *plugin.entry;
+  }
+  // Libraries loaded on first use, one registry per file, kept until exit.
+  static std::map<std::string, Registry> loaded;
+  auto [it, fresh] = loaded.try_emplace(plugin.path);
+  if (fresh) it->second.LoadInProcess(plugin.path);
+  const PluginRecord* here = it->second.Find(plugin.kind, plugin.name);
+  if (here == nullptr || here->path != plugin.path) {
+    std::string why = "it declares no such plugin";
+    for (const LoadFailure& f : it->second.failures_) why = f.reason;
+    throw PluginError(fmt::format("{} '{}' ({}) cannot be loaded: {}",
+                                  PluginKindName(plugin.kind), plugin.name,
+                                  plugin.path, why));
+  }
+  if (here->build_id != plugin.build_id) {
+    throw PluginError(fmt::format(
+        "{} '{}': {} changed since it was read (build {} then, {} now)",
+        PluginKindName(plugin.kind), plugin.name, plugin.path, plugin.build_id,
+        here->build_id));
+  }
+  *keep = here->library;
+  return *here->entry;
+}
+
+void Registry::LoadInProcess(const std::string& path) {
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
@@ -195,13 +314,7 @@ void Registry::LoadLibrary(const std::string& path) {
           {path, "plugin '" + r.name + "' has an invalid entry"});
       continue;
     }
-    if (const PluginRecord* first = Find(r.kind, r.name)) {
-      failures_.push_back({path, std::string(PluginKindName(r.kind)) + " '" +
-                                     r.name + "' is shadowed by the one in " +
-                                     first->path});
-      continue;
-    }
-    plugins_.push_back(std::move(r));
+    Add(std::move(r));
   }
 }
 
@@ -235,10 +348,12 @@ Options Registry::ResolveOptions(const PluginRecord& plugin,
     throw UsageError(std::string(PluginKindName(plugin.kind)) + " '" +
                      plugin.name + "': " + e.what());
   }
+  std::shared_ptr<Library> keep;
   for (const auto& [key, value] : resolved.extras()) {
+    const TrajbenchPluginEntryC& entry = Entry(plugin, &keep);
     char error[1024] = {0};
-    if (plugin.entry->validate_extra_option(key.c_str(), value.c_str(), error,
-                                            sizeof error) != 0) {
+    if (entry.validate_extra_option(key.c_str(), value.c_str(), error,
+                                    sizeof error) != 0) {
       throw UsageError(std::string(PluginKindName(plugin.kind)) + " '" +
                        plugin.name + "': " + error);
     }
@@ -247,6 +362,7 @@ Options Registry::ResolveOptions(const PluginRecord& plugin,
 }
 
 void* Registry::CreateRaw(const PluginRecord& plugin,
+                          const TrajbenchPluginEntryC& entry,
                           const OptionList& overrides) {
   ResolveOptions(plugin, overrides);
   std::vector<const char*> keys, values;
@@ -256,8 +372,8 @@ void* Registry::CreateRaw(const PluginRecord& plugin,
   }
   void* object = nullptr;
   char error[4096] = {0};
-  int32_t rc = plugin.entry->create(keys.data(), values.data(), keys.size(),
-                                    &object, error, sizeof error);
+  int32_t rc = entry.create(keys.data(), values.data(), keys.size(), &object,
+                            error, sizeof error);
   if (rc != 0 || object == nullptr) {
     throw PluginError(std::string(PluginKindName(plugin.kind)) + " '" +
                       plugin.name + "' (" + plugin.path +

@@ -8,14 +8,23 @@
 // anything else of it is read or called. Every failure is kept with the path
 // and the reason; loading goes on with the next file.
 //
+// Loading::kIsolated reads each library in a child process of its own
+// (host/isolate.h): a library that crashes, hangs or exits at load or in its
+// entry point is a failure with that reason, and this process never runs its
+// code. Such records carry no handle; Create and ResolveOptions load the
+// record's library into this process on first use (checked to be the file
+// described). Loading::kInProcess (the worker) loads directly.
+//
 // Libraries stay loaded while the registry or any instance made from them
-// lives. Not thread-safe; instances are as thread-safe as their plugin says.
+// lives (libraries loaded on first use: until the process exits). Not
+// thread-safe; instances are as thread-safe as their plugin says.
 #ifndef TRAJBENCH_HOST_LOADER_H_
 #define TRAJBENCH_HOST_LOADER_H_
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -53,8 +62,13 @@ struct PluginRecord {
   std::string path;  // The library file.
   // 16 hex digits: FNV-1a of the library file's bytes (FileDigest).
   std::string build_id;
+  // Null for a record read by a child process (Loading::kIsolated).
   std::shared_ptr<Library> library;
   const TrajbenchPluginEntryC* entry = nullptr;
+
+  // Everything but the handles; FromJson(ToJson()) round-trips.
+  nlohmann::json ToJson() const;
+  static PluginRecord FromJson(const nlohmann::json& j);
 };
 
 struct LoadFailure {
@@ -70,8 +84,13 @@ using Instance = std::unique_ptr<Interface, std::function<void(Interface*)>>;
 // Overrides for one plugin, in the order given.
 using OptionList = std::vector<std::pair<std::string, std::string>>;
 
+enum class Loading { kInProcess, kIsolated };
+
 class Registry {
  public:
+  explicit Registry(Loading loading = Loading::kInProcess)
+      : loading_(loading) {}
+
   // The directories to search, in order, for the given --plugin-dir values.
   static std::vector<std::string> SearchPath(
       const std::vector<std::string>& plugin_dirs);
@@ -103,18 +122,30 @@ class Registry {
   template <class Interface>
   static Instance<Interface> Create(const PluginRecord& plugin,
                                     const OptionList& overrides) {
-    void* object = CreateRaw(plugin, overrides);
-    std::shared_ptr<Library> keep = plugin.library;
-    auto destroy = plugin.entry->destroy;
+    std::shared_ptr<Library> keep;
+    const TrajbenchPluginEntryC& entry = Entry(plugin, &keep);
+    void* object = CreateRaw(plugin, entry, overrides);
+    auto destroy = entry.destroy;
     return Instance<Interface>(
         static_cast<Interface*>(object),
         [keep, destroy](Interface* p) { destroy(static_cast<void*>(p)); });
   }
 
  private:
+  // The record's entry, loading its library into this process first if the
+  // record was read by a child; `keep` holds the library. Throws
+  // PluginError if it cannot be loaded or is no longer the file described.
+  static const TrajbenchPluginEntryC& Entry(const PluginRecord& plugin,
+                                            std::shared_ptr<Library>* keep);
   static void* CreateRaw(const PluginRecord& plugin,
+                         const TrajbenchPluginEntryC& entry,
                          const OptionList& overrides);
+  // Reads a library in this process.
+  void LoadInProcess(const std::string& path);
+  // Keeps a record unless another of its kind and name came first.
+  void Add(PluginRecord record);
 
+  Loading loading_;
   std::vector<PluginRecord> plugins_;
   std::vector<LoadFailure> failures_;
   std::vector<std::string> searched_;

@@ -1,6 +1,7 @@
 #include "host/runner.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "host/store.h"
@@ -41,9 +43,15 @@ std::string CellLine(const Cell& c) {
 }  // namespace
 
 int RunSuite(const RunOptions& opt) {
-  Registry registry;
+  // No plugin code runs in the runner: libraries are read, and the suite's
+  // problems constructed, in child processes; the runs in workers.
+  Registry registry(Loading::kIsolated);
   registry.LoadAll(opt.plugin_dirs);
-  Suite suite = LoadSuite(opt.suite, registry, DefaultSetDirs());
+  for (const LoadFailure& f : registry.failures()) {
+    std::cerr << "trajbench run: plugin " << f.path
+              << " not loaded: " << f.reason << "\n";
+  }
+  Suite suite = LoadSuiteIsolated(opt.suite, registry, DefaultSetDirs());
 
   std::vector<Cell> cells = suite.cells;
   if (!opt.filter.empty()) {
@@ -108,6 +116,7 @@ int RunSuite(const RunOptions& opt) {
                  ? opt.jobs
                  : std::max(1, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
   try {
+    WriterLock lock(db);
     Store store(db);
     std::set<std::string> recorded;
     if (opt.resume) recorded = store.RecordedKeys();
@@ -115,6 +124,14 @@ int RunSuite(const RunOptions& opt) {
     for (const Cell& c : cells) {
       if (!recorded.count(c.key)) todo.push_back(c);
     }
+    // Repetition-major: every cell's first run, then every cell's second,
+    // and so on, so that a cell's repetitions spread over the whole run and
+    // a change in the machine's load shows as spread, not as a shift of
+    // some cells (as Google Benchmark's random interleaving does).
+    std::stable_sort(todo.begin(), todo.end(),
+                     [](const Cell& a, const Cell& b) {
+                       return a.repetition < b.repetition;
+                     });
 
     ExperimentInfo info;
     info.suite = &suite;
@@ -152,6 +169,10 @@ int RunSuite(const RunOptions& opt) {
     ignore.sa_handler = SIG_IGN;
     sigemptyset(&ignore.sa_mask);
     sigaction(SIGPIPE, &ignore, &old_pipe);
+    // A file-size limit (RLIMIT_FSIZE) is a write error that the store
+    // reports, not a signal that ends the runner with nothing said.
+    struct sigaction old_xfsz {};
+    sigaction(SIGXFSZ, &ignore, &old_xfsz);
     g_stop = 0;
 
     const bool live = opt.live_progress == 1 ||
@@ -202,40 +223,48 @@ int RunSuite(const RunOptions& opt) {
         suite.name, cells.size(), cells.size() - total, jobs,
         jobs > 1 ? " (timings taken under concurrency)" : "", db);
     size_t next = 0;
-    while (!g_stop && (next < todo.size() || !pool.empty())) {
-      while (!g_stop && next < todo.size() && !pool.full()) {
-        const Cell& c = todo[next++];
-        if (!c.skip_reason.empty()) {
-          Outcome o;
-          o.cell = c;
-          o.result = {{"status", "skipped"}, {"native_message", c.skip_reason}};
-          record(o);
-          continue;
-        }
-        std::vector<std::string> libs;
-        for (auto [kind, name] :
-             std::vector<std::pair<PluginKind, std::string>>{
-                 {PluginKind::kProblem, c.problem.name},
-                 {PluginKind::kTranscription, c.transcription.name},
-                 {PluginKind::kSolver, c.solver.name},
-                 {PluginKind::kInitializer, c.initializer.name}}) {
-          const std::string& path = registry.Require(kind, name).path;
-          if (std::find(libs.begin(), libs.end(), path) == libs.end()) {
-            libs.push_back(path);
+    // A run that cannot be recorded (a full disk) ends the experiment:
+    // what is recorded stays, the experiment is marked failed.
+    std::string write_error;
+    try {
+      while (!g_stop && (next < todo.size() || !pool.empty())) {
+        while (!g_stop && next < todo.size() && !pool.full()) {
+          const Cell& c = todo[next++];
+          if (!c.skip_reason.empty()) {
+            Outcome o;
+            o.cell = c;
+            o.result = {{"status", "skipped"},
+                        {"native_message", c.skip_reason}};
+            record(o);
+            continue;
           }
+          std::vector<std::string> libs;
+          for (auto [kind, name] :
+               std::vector<std::pair<PluginKind, std::string>>{
+                   {PluginKind::kProblem, c.problem.name},
+                   {PluginKind::kTranscription, c.transcription.name},
+                   {PluginKind::kSolver, c.solver.name},
+                   {PluginKind::kInitializer, c.initializer.name}}) {
+            const std::string& path = registry.Require(kind, name).path;
+            if (std::find(libs.begin(), libs.end(), path) == libs.end()) {
+              libs.push_back(path);
+            }
+          }
+          pool.Start(c, libs);
         }
-        pool.Start(c, libs);
+        if (pool.empty()) continue;
+        for (const Outcome& o : pool.Wait(1.0)) {
+          // Workers run in their own process group: a Ctrl-C does not reach
+          // them, so a run that ended is a result even after the signal. But
+          // one that a stop signal ended too (scancel signals every process
+          // of the job) was stopped, not crashed: it is left for --resume.
+          if (g_stop && StoppedFromOutside(o.signal)) continue;
+          record(o);
+        }
+        progress(false);
       }
-      if (pool.empty()) continue;
-      for (const Outcome& o : pool.Wait(1.0)) {
-        // Workers run in their own process group: a Ctrl-C does not reach
-        // them, so a run that ended is a result even after the signal. But
-        // one that a stop signal ended too (scancel signals every process
-        // of the job) was stopped, not crashed: it is left for --resume.
-        if (g_stop && StoppedFromOutside(o.signal)) continue;
-        record(o);
-      }
-      progress(false);
+    } catch (const StoreError& e) {
+      write_error = e.what();
     }
     const bool interrupted = g_stop != 0;
     pool.KillAll();
@@ -244,6 +273,22 @@ int RunSuite(const RunOptions& opt) {
     sigaction(SIGTERM, &old_term, nullptr);
     sigaction(SIGHUP, &old_hup, nullptr);
     sigaction(SIGPIPE, &old_pipe, nullptr);
+    sigaction(SIGXFSZ, &old_xfsz, nullptr);
+    if (!write_error.empty()) {
+      std::string marked = "marked failed";
+      try {
+        store.EndExperiment(experiment, "failed");
+      } catch (const StoreError& e) {
+        marked =
+            fmt::format("left as running (marking it failed: {})", e.what());
+      }
+      std::cerr << fmt::format(
+          "trajbench run: cannot record a run: {}\ntrajbench run: stopped "
+          "after {} recorded runs, which stay recorded; experiment {} {}; "
+          "--resume continues once there is room\n",
+          write_error, done, experiment, marked);
+      return 1;
+    }
     store.EndExperiment(experiment, interrupted ? "interrupted" : "completed");
     std::cerr << fmt::format(
         "trajbench run: {} {} runs ({} failed) in {}; database {}\n",
@@ -256,13 +301,87 @@ int RunSuite(const RunOptions& opt) {
   }
 }
 
-int MergeDatabases(const std::string& out, const std::vector<std::string>& in) {
+namespace {
+
+// Every shard set among the databases must be whole: for a suite (name,
+// hash and filter) run as N shards, each shard K/N completed in one of them
+// (a shard interrupted and then resumed to the end counts). Returns what is
+// missing, one line per set, or empty.
+std::string ShardSetGaps(const std::vector<std::string>& in) {
+  struct Set {
+    std::string suite;
+    int n = 0;
+    std::set<int> completed;
+    std::map<int, std::string> seen;  // K -> a state, "completed" preferred.
+  };
+  std::map<std::string, Set> sets;
+  for (const std::string& path : in) {
+    Store input(path, StoreMode::kReadOnly);
+    for (const nlohmann::json& e :
+         Query(input,
+               "SELECT suite_name, suite_hash, filter, shard, state FROM "
+               "experiments WHERE shard IS NOT NULL AND shard != ''")) {
+      const std::string shard = e["shard"].get<std::string>();
+      int k = 0, n = 0;
+      if (std::sscanf(shard.c_str(), "%d/%d", &k, &n) != 2 || n < 1) continue;
+      const auto text = [&](const char* key) {
+        return e[key].is_string() ? e[key].get<std::string>() : "";
+      };
+      Set& set = sets[fmt::format("{}|{}|{}|{}", text("suite_name"),
+                                  text("suite_hash"), text("filter"), n)];
+      set.suite = text("suite_name") +
+                  (text("filter").empty() ? "" : " --filter " + text("filter"));
+      set.n = n;
+      const std::string state = text("state");
+      if (state == "completed") set.completed.insert(k);
+      if (!set.seen.count(k) || state == "completed") set.seen[k] = state;
+    }
+  }
+  std::string gaps;
+  for (const auto& [id, set] : sets) {
+    std::vector<std::string> missing;
+    for (int k = 1; k <= set.n; ++k) {
+      if (set.completed.count(k)) continue;
+      auto it = set.seen.find(k);
+      missing.push_back(
+          it == set.seen.end()
+              ? fmt::format("{}/{} missing", k, set.n)
+              : fmt::format("{}/{} {}", k, set.n,
+                            it->second.empty() ? "unfinished" : it->second));
+    }
+    if (!missing.empty()) {
+      gaps += fmt::format("\n  suite {} in {} shards: {}", set.suite, set.n,
+                          fmt::join(missing, ", "));
+    }
+  }
+  return gaps;
+}
+
+}  // namespace
+
+int MergeDatabases(const std::string& out, const std::vector<std::string>& in,
+                   bool partial) {
   try {
     // Every input is checked before the output is created or touched.
     for (const std::string& path : in) {
       Store input(path, StoreMode::kReadOnly);
       input.CheckIntegrity();
     }
+    // Shards already merged into the output count.
+    std::vector<std::string> all = in;
+    if (std::filesystem::exists(out)) all.push_back(out);
+    if (const std::string gaps = ShardSetGaps(all); !gaps.empty()) {
+      if (!partial) {
+        throw UsageError(
+            "merge: the shard set is not complete; nothing merged (--partial "
+            "merges it anyway):" +
+            gaps);
+      }
+      std::cerr << "trajbench merge: merging an incomplete shard set "
+                   "(--partial):"
+                << gaps << "\n";
+    }
+    WriterLock lock(out);
     Store store(out);
     for (const std::string& path : in) {
       const int64_t other_builds = store.Merge(path);

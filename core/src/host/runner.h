@@ -29,10 +29,15 @@ struct RunOptions {
 // (exit 2) for a malformed suite, filter or shard.
 int RunSuite(const RunOptions& options);
 
-// Merges databases into `out` (created if missing). Returns 0, or 1 with a
-// message on stderr when a run key conflicts (nothing of that input is
-// merged).
-int MergeDatabases(const std::string& out, const std::vector<std::string>& in);
+// Merges databases into `out` (created if missing). Every input is checked
+// first (a trajbench database that passes its integrity check), and so is
+// every shard set among them and the output: a suite run as N shards must
+// have each shard K/N completed in one of them, else UsageError (exit 2)
+// listing the shards missing or unfinished, and nothing is merged, unless
+// `partial`. Returns 0, or 1 with a message on stderr when a run key conflicts
+// (nothing of that input is merged) or the store fails.
+int MergeDatabases(const std::string& out, const std::vector<std::string>& in,
+                   bool partial = false);
 
 }  // namespace trajbench::host
 

@@ -1,12 +1,21 @@
 #include "host/store.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/file.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <tuple>
@@ -46,12 +55,43 @@ std::string Now() {
   return stamp;
 }
 
+// SQLite's message with the database file and, for a failed write, what
+// the system says: the reason if SQLite kept one, the space left on the
+// file system and a file-size limit (RLIMIT_FSIZE) if there is one.
+std::string Failure(sqlite3* db) {
+  const char* name = sqlite3_db_filename(db, "main");
+  const std::string file = name && *name ? name : "(database)";
+  std::string m = fmt::format("{}: {}", file, sqlite3_errmsg(db));
+  const int code = sqlite3_errcode(db);
+  if (code != SQLITE_IOERR && code != SQLITE_FULL && code != SQLITE_CANTOPEN) {
+    return m;
+  }
+  std::vector<std::string> why;
+  if (const int e = sqlite3_system_errno(db); e != 0) {
+    why.push_back(std::strerror(e));
+  }
+  const std::string dir = std::filesystem::path(file).parent_path().string();
+  struct statvfs fs {};
+  if (!dir.empty() && statvfs(dir.c_str(), &fs) == 0) {
+    why.push_back(fmt::format(
+        "{} bytes free in {}",
+        static_cast<unsigned long long>(fs.f_bavail) * fs.f_frsize, dir));
+  }
+  rlimit limit{};
+  if (getrlimit(RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    why.push_back(fmt::format("file-size limit {} bytes",
+                              static_cast<unsigned long long>(limit.rlim_cur)));
+  }
+  if (!why.empty()) m += " (" + fmt::format("{}", fmt::join(why, "; ")) + ")";
+  return m;
+}
+
 class Statement {
  public:
   Statement(sqlite3* db, const std::string& sql) {
     if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK) {
-      throw StoreError(fmt::format("SQL error: {} in: {}", sqlite3_errmsg(db),
-                                   sql.substr(0, 200)));
+      throw StoreError(
+          fmt::format("{} in: {}", Failure(db), sql.substr(0, 200)));
     }
   }
   ~Statement() { sqlite3_finalize(s_); }
@@ -78,7 +118,7 @@ class Statement {
     int rc = sqlite3_step(s_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
-    throw StoreError(std::string("SQL error: ") + sqlite3_errmsg(db));
+    throw StoreError(Failure(db));
   }
   nlohmann::json Column(int i) {
     switch (sqlite3_column_type(s_, i)) {
@@ -458,16 +498,70 @@ void Store::CheckIntegrity() {
   }
 }
 
+WriterLock::WriterLock(const std::string& db) : path_(db + ".lock") {
+  while (true) {
+    fd_ = open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) {
+      throw StoreError(fmt::format("{}: cannot create the lock file {}: {}", db,
+                                   path_, std::strerror(errno)));
+    }
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int e = errno;
+      char pid[32] = {0};
+      const ssize_t n = pread(fd_, pid, sizeof pid - 1, 0);
+      close(fd_);
+      fd_ = -1;
+      if (e == EWOULDBLOCK) {
+        std::string holder(pid, n > 0 ? static_cast<size_t>(n) : 0);
+        while (!holder.empty() && holder.back() == '\n') holder.pop_back();
+        throw StoreError(fmt::format(
+            "{}: another trajbench process (pid {}) is writing to this "
+            "database (lock {}); wait for it to end, or use another --db",
+            db, holder.empty() ? "unknown" : holder, path_));
+      }
+      throw StoreError(
+          fmt::format("{}: cannot lock {}: {}", db, path_, std::strerror(e)));
+    }
+    // The file may have been removed by its last holder between open and
+    // flock: then the lock is on a file nobody else can find. Retry.
+    struct stat held {
+    }, named{};
+    if (fstat(fd_, &held) == 0 && stat(path_.c_str(), &named) == 0 &&
+        held.st_ino == named.st_ino && held.st_dev == named.st_dev) {
+      break;
+    }
+    close(fd_);
+  }
+  const std::string pid = std::to_string(getpid()) + "\n";
+  if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) !=
+                                    static_cast<ssize_t>(pid.size())) {
+    // The pid is for the message only; the lock holds without it.
+  }
+}
+
+WriterLock::~WriterLock() {
+  if (fd_ < 0) return;
+  unlink(path_.c_str());  // While held: nobody can lock this inode after.
+  close(fd_);
+}
+
 Store::~Store() {
   if (db_ != nullptr) sqlite3_close(db_);
+}
+
+void Store::Rollback() {
+  // SQLite may have rolled back already (a full disk, SQLITE_FULL): then
+  // there is nothing to undo, and the first error is the one to report.
+  if (sqlite3_get_autocommit(db_) == 0) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
 }
 
 void Store::Exec(const std::string& sql) {
   char* err = nullptr;
   if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "unknown error";
     sqlite3_free(err);
-    throw StoreError(fmt::format("{}: {}", path_, msg));
+    throw StoreError(Failure(db_));
   }
 }
 
@@ -610,7 +704,7 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
     }
     Exec("COMMIT");
   } catch (...) {
-    Exec("ROLLBACK");
+    Rollback();
     throw;
   }
 }
@@ -700,7 +794,7 @@ int64_t Store::Merge(const std::string& other) {
           "src.trajectories");
       Exec("COMMIT");
     } catch (...) {
-      Exec("ROLLBACK");
+      Rollback();
       throw;
     }
   } catch (...) {

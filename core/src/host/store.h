@@ -91,8 +91,28 @@ class Store {
   void Exec(const std::string& sql);
 
  private:
+  // Ends an open transaction, if SQLite has not ended it itself.
+  void Rollback();
+
   sqlite3* db_ = nullptr;
   std::string path_;
+};
+
+// One writer per database: an exclusive flock(2) on DB.lock, held while the
+// object lives (`run` and `merge` take it for their output; readers do
+// not). The file holds the holder's pid and is removed on release; a holder
+// killed with SIGKILL leaves the file but not the lock.
+class WriterLock {
+ public:
+  // Throws StoreError naming the database and the pid that holds it.
+  explicit WriterLock(const std::string& db);
+  ~WriterLock();
+  WriterLock(const WriterLock&) = delete;
+  WriterLock& operator=(const WriterLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
 };
 
 // The runs table as rows of column name -> value (null, number or text).

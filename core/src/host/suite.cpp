@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "host/isolate.h"
 #include "host/provenance.h"
 #include "trajbench/transcription.h"
 
@@ -224,6 +225,8 @@ PluginChoice ChoiceFromJson(const nlohmann::json& j) {
 void CheckOptions(const Reader& r, const YAML::Node& at, const std::string& key,
                   const PluginRecord& rec, const OptionList& options) {
   try {
+    Breadcrumb(fmt::format("the option check of {} '{}'",
+                           PluginKindName(rec.kind), rec.name));
     Registry::ResolveOptions(rec, options);
   } catch (const UsageError& e) {
     r.Fail(at.Mark(), key, e.what());
@@ -736,6 +739,9 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
                       p.set.empty() ? "" : " in set '" + p.set + "'", known));
     }
     try {
+      const std::string params = Canonical(p.choice.options);
+      Breadcrumb(fmt::format("problem '{}'{}", p.choice.name,
+                             params.empty() ? "" : " with params " + params));
       auto problem = Registry::Create<Problem>(*rec, p.choice.options);
       facts[id] = {problem->info().default_intervals, problem->info()};
     } catch (const std::exception& e) {
@@ -886,6 +892,41 @@ bool CellFilter::Matches(const Cell& c) const {
     if (Glob(t.pattern, *CellField(c, t.field)) == t.negate) return false;
   }
   return true;
+}
+
+Suite LoadSuiteIsolated(const std::string& path, const Registry& registry,
+                        const std::vector<std::string>& set_dirs) {
+  nlohmann::json j;
+  try {
+    j = RunIsolated(
+        [&] {
+          Suite s = LoadSuite(path, registry, set_dirs);
+          nlohmann::json cells = nlohmann::json::array();
+          for (const Cell& c : s.cells) cells.push_back(c.ToJson());
+          return nlohmann::json{{"path", s.path},
+                                {"name", s.name},
+                                {"description", s.description},
+                                {"text", s.text},
+                                {"hash", s.hash},
+                                {"excluded", s.excluded},
+                                {"cells", cells}};
+        },
+        IsolationTimeout());
+  } catch (const IsolationError& e) {
+    throw PluginError(fmt::format(
+        "{}: reading the suite runs plugin code (problem constructors, "
+        "option checks) in a child process, which {}",
+        path, e.what()));
+  }
+  Suite s;
+  s.path = j.at("path").get<std::string>();
+  s.name = j.at("name").get<std::string>();
+  s.description = j.at("description").get<std::string>();
+  s.text = j.at("text").get<std::string>();
+  s.hash = j.at("hash").get<std::string>();
+  s.excluded = j.at("excluded").get<int>();
+  for (const auto& c : j.at("cells")) s.cells.push_back(Cell::FromJson(c));
+  return s;
 }
 
 std::vector<Cell> Shard(const std::vector<Cell>& cells, int k, int n) {

@@ -129,6 +129,12 @@ struct Suite {
 Suite LoadSuite(const std::string& path, const Registry& registry,
                 const std::vector<std::string>& set_dirs);
 
+// LoadSuite in a child process (host/isolate.h): the same suite, and no
+// plugin code runs in this process. A child that crashes, hangs or exits is a
+// PluginError naming the suite and what the child was doing.
+Suite LoadSuiteIsolated(const std::string& path, const Registry& registry,
+                        const std::vector<std::string>& set_dirs);
+
 // Where problem sets are searched: TRAJBENCH_SET_PATH (colon-separated), the
 // source tree's problems/sets, <exe>/../share/trajbench/sets.
 std::vector<std::string> DefaultSetDirs();
