@@ -45,6 +45,14 @@ expect 2 "malformed option 'ipopt-tol': expected plugin.key=value" -- \
 expect 2 "option 'nlopt.algorithm=LD_MMA' names no plugin of this run" -- \
   "${solve[@]}" --option nlopt.algorithm=LD_MMA
 expect 2 "intervals" -- "${solve[@]}" --intervals -3
+# Numbers on the command line: no wrap, nothing non-finite.
+expect 2 "Could not convert: --intervals = 99999999999999999999" -- "${solve[@]}" --intervals 99999999999999999999
+expect 2 "--tolerance: 'nan' is not a finite number" -- "${solve[@]}" --tolerance nan
+expect 2 "--feasibility-tolerance: '0' must be above 0" -- "${solve[@]}" --feasibility-tolerance 0
+expect 2 "--time-limit: 'inf' is not a finite number" -- "${solve[@]}" --time-limit inf
+expect 2 "--max-iterations: Value 0 not in range" -- "${solve[@]}" --max-iterations 0
+expect 2 "Could not convert: --jobs = 4294967297" -- run /dev/null --jobs 4294967297
+expect 2 "--progress-interval: 'nan' is not a finite number" -- run /dev/null --progress-interval nan
 # --param: the problem-parameter spelling of --option (it must name the
 # run's problem); J* = 12 d^2 / T^3 = 48 for d = 2.
 expect 2 "--param 'cartpole.m_pole=0.5': expected double-integrator.key=value" -- \

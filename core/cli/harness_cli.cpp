@@ -1,5 +1,6 @@
 #include "harness_cli.h"
 
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
@@ -11,6 +12,24 @@
 #include "host/worker.h"
 
 namespace trajbench::cli {
+
+CLI::Validator FiniteAtLeast(double min, bool strict) {
+  return CLI::Validator(
+      [min, strict](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) {
+          return "'" + text + "' is not a finite number";
+        }
+        if (strict ? v <= min : v < min) {
+          return "'" + text + "' must be " + (strict ? "above " : "at least ") +
+                 CLI::detail::to_string(min);
+        }
+        return "";
+      },
+      strict ? "FINITE > " + CLI::detail::to_string(min)
+             : "FINITE >= " + CLI::detail::to_string(min));
+}
 
 struct HarnessCommands::State {
   std::vector<std::string>* plugin_dirs = nullptr;
@@ -53,8 +72,10 @@ HarnessCommands::HarnessCommands(CLI::App& app,
                     "Print the expanded matrix and run nothing");
   s_->run->add_flag("--no-trajectories", s_->no_trajectories,
                     "Do not store the trajectories");
-  s_->run->add_option("--progress-interval", o.progress_interval,
-                      "Seconds between progress lines when not on a terminal");
+  s_->run
+      ->add_option("--progress-interval", o.progress_interval,
+                   "Seconds between progress lines when not on a terminal")
+      ->check(FiniteAtLeast(0, false));
 
   // Hidden (empty group): the child side of an isolated run.
   s_->worker = app.add_subcommand("worker", "")->group("");

@@ -10,6 +10,10 @@
 
 namespace trajbench::cli {
 
+// A real option that must be finite and at least `min` (above it when
+// `strict`). CLI11's own range checks let NaN through.
+CLI::Validator FiniteAtLeast(double min, bool strict);
+
 class HarnessCommands {
  public:
   // Adds the subcommands; --plugin-dir values go to `plugin_dirs`.

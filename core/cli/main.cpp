@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <new>
 
 #include "harness_cli.h"
@@ -157,18 +158,22 @@ int main(int argc, char** argv) {
   solve
       ->add_option("--tolerance", spec.settings.optimality_tolerance,
                    "Optimality tolerance mapped onto every solver")
-      ->default_val(spec.settings.optimality_tolerance);
+      ->default_val(spec.settings.optimality_tolerance)
+      ->check(trajbench::cli::FiniteAtLeast(0, true));
   solve
       ->add_option("--feasibility-tolerance",
                    spec.settings.feasibility_tolerance,
                    "Constraint violation tolerance mapped onto every solver")
-      ->default_val(spec.settings.feasibility_tolerance);
+      ->default_val(spec.settings.feasibility_tolerance)
+      ->check(trajbench::cli::FiniteAtLeast(0, true));
   solve->add_option("--max-iterations", spec.settings.max_iterations)
-      ->default_val(spec.settings.max_iterations);
+      ->default_val(spec.settings.max_iterations)
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
   solve
       ->add_option("--time-limit", spec.settings.max_wall_time,
                    "Solver-side wall time limit in seconds (0: none)")
-      ->default_val(spec.settings.max_wall_time);
+      ->default_val(spec.settings.max_wall_time)
+      ->check(trajbench::cli::FiniteAtLeast(0, false));
   solve->add_flag("--json", json,
                   "Print one JSON object (on stdout; what plugins print goes "
                   "to stderr)");
@@ -197,11 +202,13 @@ int main(int argc, char** argv) {
   convergence->add_option("--option", conv.options,
                           "plugin.key=value (repeatable)");
   convergence->add_option("--tolerance", conv.settings.optimality_tolerance)
-      ->default_val(1e-12);
+      ->default_val(1e-12)
+      ->check(trajbench::cli::FiniteAtLeast(0, true));
   convergence
       ->add_option("--feasibility-tolerance",
                    conv.settings.feasibility_tolerance)
-      ->default_val(1e-12);
+      ->default_val(1e-12)
+      ->check(trajbench::cli::FiniteAtLeast(0, true));
 
   try {
     app.parse(argc, argv);
