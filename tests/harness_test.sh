@@ -560,4 +560,21 @@ else
   fail "disk full: rc '$rc', state '$state', rows '$rows': $(cat "$tmp/full.log" 2>/dev/null)"
 fi
 
+# A memory limit too small to map a solver's libraries: out of memory, with
+# dlopen's reason in the stderr tail, not "unknown solver".
+cat >"$tmp/tiny.yaml" <<'EOF'
+problems:
+  - problem: double-integrator
+    intervals: 10
+transcriptions: [hermite-simpson]
+solvers: [ipopt]
+limits: {time: 20, memory_mb: 20}
+EOF
+"$bin" run "$tmp/tiny.yaml" --db "$tmp/tiny.db" --jobs 1 >/dev/null 2>&1
+got=$(q "$tmp/tiny.db" "SELECT status FROM runs")
+tail=$(q "$tmp/tiny.db" "SELECT stderr_tail FROM runs")
+[ "$got" = out_of_memory ] && [[ "$tail" == *"failed to map segment"* ]] &&
+  ok "a library that cannot be mapped under the memory limit: out_of_memory" ||
+  fail "tiny memory limit: status '$got', stderr '$tail'"
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

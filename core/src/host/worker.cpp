@@ -157,9 +157,15 @@ int WorkerMain() {
     for (const auto& lib : request.at("libraries")) {
       registry.LoadLibrary(lib.get<std::string>());
     }
+    bool no_room = false;
     for (const auto& f : registry.failures()) {
       std::cerr << "trajbench worker: " << f.path << ": " << f.reason << "\n";
+      // dlopen's words when the address space (RLIMIT_AS) cannot hold a
+      // library: the run is out of memory, not missing a plugin.
+      no_room |= f.reason.find("failed to map segment") != std::string::npos ||
+                 f.reason.find("Cannot allocate memory") != std::string::npos;
     }
+    if (no_room) OutOfMemory();
     RunResult result = RunOne(registry, cell.ToRunSpec());
     out = ToJson(result);
     if (request.value("trajectory", false) && !result.trajectory.t.empty()) {
