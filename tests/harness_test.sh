@@ -29,7 +29,7 @@ wait_rows() {
 rc=$?
 [ "$rc" -eq 0 ] || fail "faults suite exited $rc: $(tail -5 "$tmp/faults.log")"
 got=$(q "$tmp/faults.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
-want="double-integrator:chatty-solver:iteration_limit double-integrator:daemon-solver:iteration_limit double-integrator:exit-solver:error double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed double-integrator:short-solver:error nan-dynamics:ipopt:eval_error "
+want="double-integrator:c-hog-solver:out_of_memory double-integrator:chatty-solver:iteration_limit double-integrator:daemon-solver:iteration_limit double-integrator:exit-solver:error double-integrator:hang-solver:timeout double-integrator:hog-solver:out_of_memory double-integrator:ipopt:solved double-integrator:nan-solver:eval_error double-integrator:segfault-solver:crashed double-integrator:short-solver:error nan-dynamics:ipopt:eval_error "
 [ "$got" = "$want" ] && ok "fault statuses" || fail "fault statuses: got '$got', want '$want'"
 sig=$(q "$tmp/faults.db" "SELECT signal || ' ' || native_message FROM runs WHERE solver = 'segfault-solver'")
 [[ "$sig" == "11 killed by signal 11"* ]] && ok "crash names its signal" || fail "crash message: $sig"
@@ -535,7 +535,7 @@ wait "$first"
 rc1=$?
 if [ "$rc" -eq 1 ] && [ "$rc1" -eq 0 ] &&
   grep -q "locked.db: another trajbench process (pid $first) is writing to this database" "$tmp/second.log" &&
-  [ "$(q "$tmp/locked.db" "SELECT COUNT(*) FROM runs")" = 10 ] && [ ! -e "$tmp/locked.db.lock" ]; then
+  [ "$(q "$tmp/locked.db" "SELECT COUNT(*) FROM runs")" = 11 ] && [ ! -e "$tmp/locked.db.lock" ]; then
   ok "a second runner on one database is refused with the first's pid"
 else
   fail "lock: second rc $rc, first rc $rc1: $(cat "$tmp/second.log")"

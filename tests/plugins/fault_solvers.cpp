@@ -253,6 +253,28 @@ class NoHessianTranscription final : public trajbench::TranscriptionBase {
 
 }  // namespace
 
-TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, NanSolver, ChattySolver,
-                 ExitSolver, DaemonSolver, ShortSolver, NeedsHessianSolver,
-                 NoHessianTranscription);
+// C code that ignores a failed malloc: it allocates and touches memory until
+// malloc returns null, then writes through the null (SIGSEGV at the limit).
+class CHogSolver final : public trajbench::SolverBase {
+ public:
+  static trajbench::PluginMeta Meta() {
+    return FaultMeta<CHogSolver>(
+        "c-hog-solver",
+        "mallocs without checking until it crashes at the limit");
+  }
+  explicit CHogSolver(const trajbench::Options&) {}
+
+ protected:
+  void DoSolve(trajbench::Nlp&, const trajbench::SolveSettings&,
+               trajbench::SolveResult* result) override {
+    while (true) {
+      char* volatile b = static_cast<char*>(std::malloc(16 << 20));
+      std::memset(b, 1, 16 << 20);
+      result->iterations += 1;
+    }
+  }
+};
+
+TRAJBENCH_PLUGIN(SegfaultSolver, HangSolver, HogSolver, CHogSolver, NanSolver,
+                 ChattySolver, ExitSolver, DaemonSolver, ShortSolver,
+                 NeedsHessianSolver, NoHessianTranscription);

@@ -36,6 +36,59 @@ void OutOfMemory() {
   _exit(kExitOutOfMemory);
 }
 
+// C and Fortran code (BLAS, MUMPS, a plugin's malloc) has no new_handler:
+// under RLIMIT_AS it aborts or dereferences the null a failed malloc
+// returned. A crash while the address space is at the limit is exhaustion,
+// not a bug: the handler reads VmPeak from /proc/self/status with
+// async-signal-safe calls only and exits as OutOfMemory does when the peak
+// is within 10 % of the limit; otherwise the signal goes on as it came.
+rlim_t g_address_space_limit = RLIM_INFINITY;
+
+void OnFatalSignal(int sig) {
+  if (g_address_space_limit != RLIM_INFINITY) {
+    char buf[4096];
+    ssize_t n = -1;
+    const int fd = open("/proc/self/status", O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) {
+      n = read(fd, buf, sizeof buf - 1);
+      close(fd);
+    }
+    if (n > 0) {
+      buf[n] = '\0';
+      const char* at = std::strstr(buf, "VmPeak:");
+      unsigned long long kb = 0;
+      for (at = at ? at + 7 : nullptr; at && *at; ++at) {
+        if (*at >= '0' && *at <= '9') {
+          kb = kb * 10 + static_cast<unsigned long long>(*at - '0');
+        } else if (kb > 0) {
+          break;
+        }
+      }
+      if (kb * 1024 >= g_address_space_limit / 10 * 9) OutOfMemory();
+    }
+  }
+  signal(sig, SIG_DFL);
+  raise(sig);
+}
+
+// Installs OnFatalSignal for the signals a failed allocation ends in, on an
+// alternate stack (a stack overflow is a SIGSEGV too).
+void CatchAllocationCrashes() {
+  rlimit lim{};
+  if (getrlimit(RLIMIT_AS, &lim) != 0 || lim.rlim_cur == RLIM_INFINITY) return;
+  g_address_space_limit = lim.rlim_cur;
+  static char stack[1 << 16];
+  stack_t ss{};
+  ss.ss_sp = stack;
+  ss.ss_size = sizeof stack;
+  sigaltstack(&ss, nullptr);
+  struct sigaction sa {};
+  sa.sa_handler = OnFatalSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_ONSTACK | SA_RESETHAND;
+  for (int sig : {SIGSEGV, SIGBUS, SIGABRT}) sigaction(sig, &sa, nullptr);
+}
+
 nlohmann::json TrajectoryJson(const Trajectory& t) {
   return {{"nx", t.nx}, {"nu", t.nu}, {"t", t.t}, {"x", t.x}, {"u", t.u}};
 }
@@ -132,6 +185,7 @@ int DivertStdout() {
 
 int WorkerMain() {
   std::set_new_handler(OutOfMemory);
+  CatchAllocationCrashes();
   // What a plugin starts and abandons (a daemon, setsid() included)
   // becomes this worker's child, and is killed when the run ends.
   BecomeSubreaper();
