@@ -547,7 +547,8 @@ fi
 mkdir -p "$tmp/small" "$tmp/fullcopy"
 userns=""
 [ "$(id -u)" -eq 0 ] || userns="-Ur"
-unshare $userns -m sh -c 'mount -t tmpfs -o size=300k none "$1" && "$2" run "$3" --db "$1/full.db" --jobs 1 >"$4" 2>&1; echo $? >"$5"; cp "$1"/full.db* "$6"' \
+# (--propagation unchanged: in a chroot / is no mount point to make private.)
+unshare $userns -m --propagation unchanged sh -c 'mount -t tmpfs -o size=300k none "$1" && { "$2" run "$3" --db "$1/full.db" --jobs 1 >"$4" 2>&1; echo $? >"$5"; cp "$1"/full.db* "$6"; umount "$1"; }' \
   sh "$tmp/small" "$bin" "$src/tests/suites/grid.yaml" "$tmp/full.log" "$tmp/full.rc" "$tmp/fullcopy"
 rc=$(cat "$tmp/full.rc" 2>/dev/null)
 state=$(q "$tmp/fullcopy/full.db" "SELECT state FROM experiments" 2>/dev/null)

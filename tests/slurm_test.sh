@@ -88,7 +88,35 @@ EOF
 slurmctld -f "$SLURM_CONF" || { echo "FAIL: slurmctld did not start"; exit 1; }
 wait_for "[ -s '$tmp/slurmctld.pid' ]" 10
 pids+=("$(cat "$tmp/slurmctld.pid")")
-slurmd -f "$SLURM_CONF" -N tbnode || { echo "FAIL: slurmd did not start"; exit 1; }
+# slurmd needs the cgroup hierarchy the kernel runs (without systemd's
+# help on cgroup v2: IgnoreSystemd). A chroot that binds /sys without its
+# submounts (a debootstrapped test root) lacks it: then slurmd starts in a
+# mount namespace of its own with the hierarchy mounted as /proc/self/cgroup
+# lists it.
+printf 'CgroupPlugin=autodetect\nIgnoreSystemd=yes\n' >"$tmp/cgroup.conf"
+cat >"$tmp/slurmd.sh" <<'EOF'
+if ! mountpoint -q /sys/fs/cgroup; then
+  mount --make-rprivate /sys
+  if [ "$(grep -vc '^0::' /proc/self/cgroup)" = 0 ]; then
+    mount -t cgroup2 none /sys/fs/cgroup
+  else
+    mount -t tmpfs cgroup /sys/fs/cgroup
+    while IFS=: read -r n ctl _; do
+      if [ "$n" = 0 ]; then
+        mkdir -p /sys/fs/cgroup/unified && mount -t cgroup2 none /sys/fs/cgroup/unified
+      else
+        dir=${ctl#name=}
+        opts=$ctl
+        [ "$dir" = "$ctl" ] || opts=none,$ctl
+        mkdir -p "/sys/fs/cgroup/$dir" && mount -t cgroup -o "$opts" cgroup "/sys/fs/cgroup/$dir"
+      fi
+    done </proc/self/cgroup
+  fi
+fi
+exec slurmd -f "$1" -N tbnode
+EOF
+unshare -m --propagation unchanged sh "$tmp/slurmd.sh" "$SLURM_CONF" ||
+  { echo "FAIL: slurmd did not start: $(tail -5 "$tmp/log/slurmd.log")"; exit 1; }
 wait_for "[ -s '$tmp/slurmd.pid' ]" 10
 pids+=("$(cat "$tmp/slurmd.pid")")
 wait_for "sinfo -h -o %T | grep -qx idle" 30 ||
