@@ -40,6 +40,26 @@ std::string CellLine(const Cell& c) {
                      c.repetition);
 }
 
+// "K/N" with 1 <= K <= N, both range-checked (sscanf's %d would wrap
+// 4294967297 to 1): --shard, and the shard an experiment recorded.
+bool ParseShard(const std::string& text, int* k, int* n) {
+  auto number = [](const std::string& t) {
+    errno = 0;
+    char* end = nullptr;
+    const long long v = std::strtoll(t.c_str(), &end, 10);
+    if (t.empty() || *end != '\0' || errno == ERANGE || v < 1 ||
+        v > std::numeric_limits<int>::max()) {
+      return -1;
+    }
+    return static_cast<int>(v);
+  };
+  const auto slash = text.find('/');
+  if (slash == std::string::npos) return false;
+  *k = number(text.substr(0, slash));
+  *n = number(text.substr(slash + 1));
+  return *k >= 1 && *n >= 1 && *k <= *n;
+}
+
 }  // namespace
 
 int RunSuite(const RunOptions& opt) {
@@ -63,23 +83,8 @@ int RunSuite(const RunOptions& opt) {
     cells = std::move(kept);
   }
   if (!opt.shard.empty()) {
-    // Both numbers range-checked (sscanf's %d would wrap 4294967297 to 1).
-    auto number = [&](const std::string& text) {
-      errno = 0;
-      char* end = nullptr;
-      const long long v = std::strtoll(text.c_str(), &end, 10);
-      if (text.empty() || *end != '\0' || errno == ERANGE || v < 1 ||
-          v > std::numeric_limits<int>::max()) {
-        return -1;
-      }
-      return static_cast<int>(v);
-    };
-    const auto slash = opt.shard.find('/');
-    const int k =
-        slash == std::string::npos ? -1 : number(opt.shard.substr(0, slash));
-    const int n =
-        slash == std::string::npos ? -1 : number(opt.shard.substr(slash + 1));
-    if (k < 1 || n < 1 || k > n) {
+    int k = 0, n = 0;
+    if (!ParseShard(opt.shard, &k, &n)) {
       throw UsageError(
           fmt::format("--shard '{}': expected K/N with 1 <= K <= N <= {}",
                       opt.shard, std::numeric_limits<int>::max()));
@@ -323,7 +328,7 @@ std::string ShardSetGaps(const std::vector<std::string>& in) {
                "experiments WHERE shard IS NOT NULL AND shard != ''")) {
       const std::string shard = e["shard"].get<std::string>();
       int k = 0, n = 0;
-      if (std::sscanf(shard.c_str(), "%d/%d", &k, &n) != 2 || n < 1) continue;
+      if (!ParseShard(shard, &k, &n)) continue;
       const auto text = [&](const char* key) {
         return e[key].is_string() ? e[key].get<std::string>() : "";
       };
