@@ -45,14 +45,18 @@ class ArmObstacle {
     m.name = "arm-obstacle";
     m.version = "1.0";
     m.description = "planar two-link arm reaching around a disc, min int |u|^2";
-    m.options = {{"duration", OptionType::kDouble, "2", "T, s", {}},
+    m.options = {{.name = "duration",
+                  .type = OptionType::kDouble,
+                  .default_value = "2",
+                  .description = "T, s",
+                  .minimum = 0,
+                  .minimum_open = true},
                  MarginOption("0.05")};
     return m;
   }
 
   explicit ArmObstacle(const Options& p)
-      : T_(p.GetDouble("duration")), margin_(CheckedMargin(p, "arm-obstacle")) {
-    if (!(T_ > 0)) throw OptionError("arm-obstacle: duration must be > 0");
+      : T_(p.GetDouble("duration")), margin_(p.GetDouble("margin")) {
     const double half = 1.0 / (2 * kPointsPerLink);
     inflated_ = {1.6, 0.0, std::sqrt(0.3 * 0.3 + half * half)};
     Ik(1.5, -0.8, &q0_[0], &q0_[1]);

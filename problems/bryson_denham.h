@@ -36,18 +36,17 @@ class BrysonDenham {
     m.version = "1.0";
     m.description = "double integrator with x <= l (Bryson & Ho 1975), J* = 4";
     m.options = {
-        {"limit",
-         OptionType::kDouble,
-         "0.111111111111111111",
-         "l: path constraint x(t) <= l (default 1/9)",
-         {}},
+        {.name = "limit",
+         .type = OptionType::kDouble,
+         .default_value = "0.111111111111111111",
+         .description = "l: path constraint x(t) <= l (default 1/9)",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
 
-  explicit BrysonDenham(const Options& p) : l_(p.GetDouble("limit")) {
-    if (!(l_ > 0)) throw OptionError("bryson-denham: limit must be positive");
-  }
+  explicit BrysonDenham(const Options& p) : l_(p.GetDouble("limit")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

@@ -37,14 +37,18 @@ class CarMaze {
     m.description =
         "the kinematic car through two walls of pillars, "
         "min int (v^2 + s^2)";
-    m.options = {{"duration", OptionType::kDouble, "20", "T, s", {}},
+    m.options = {{.name = "duration",
+                  .type = OptionType::kDouble,
+                  .default_value = "20",
+                  .description = "T, s",
+                  .minimum = 0,
+                  .minimum_open = true},
                  MarginOption("0.1")};
     return m;
   }
 
   explicit CarMaze(const Options& p)
-      : T_(p.GetDouble("duration")), margin_(CheckedMargin(p, "car-maze")) {
-    if (!(T_ > 0)) throw OptionError("car-maze: duration must be > 0");
+      : T_(p.GetDouble("duration")), margin_(p.GetDouble("margin")) {
     for (int k = 0; k < 9; ++k) pillars_.push_back({0.9 * k, 3.5, 0.5});
     for (int k = 0; k < 9; ++k) pillars_.push_back({2.5 + 0.9 * k, 6.5, 0.5});
   }

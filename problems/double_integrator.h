@@ -25,16 +25,18 @@ class DoubleIntegrator {
     m.description = "rest-to-rest block move, minimum int u^2 (Kelly 2017)";
     m.options = {
         {"distance", OptionType::kDouble, "1", "d: x(T) = d, metres", {}},
-        {"duration", OptionType::kDouble, "1", "T, seconds", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "1",
+         .description = "T, seconds",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
 
   explicit DoubleIntegrator(const Options& p)
-      : d_(p.GetDouble("distance")), T_(p.GetDouble("duration")) {
-    if (!(T_ > 0))
-      throw OptionError("double-integrator: duration must be positive");
-  }
+      : d_(p.GetDouble("distance")), T_(p.GetDouble("duration")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

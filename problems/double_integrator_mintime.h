@@ -27,18 +27,24 @@ class DoubleIntegratorMinTime {
     m.version = "1.0";
     m.description = "rest-to-rest minimum time, |u| <= a: bang-bang";
     m.options = {
-        {"distance", OptionType::kDouble, "1", "d: x(tf) = d, metres", {}},
-        {"max_accel", OptionType::kDouble, "1", "a: |u| <= a, m/s^2", {}},
+        {.name = "distance",
+         .type = OptionType::kDouble,
+         .default_value = "1",
+         .description = "d: x(tf) = d, metres",
+         .minimum = 0,
+         .minimum_open = true},
+        {.name = "max_accel",
+         .type = OptionType::kDouble,
+         .default_value = "1",
+         .description = "a: |u| <= a, m/s^2",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
 
   explicit DoubleIntegratorMinTime(const Options& p)
-      : d_(p.GetDouble("distance")), a_(p.GetDouble("max_accel")) {
-    if (!(d_ > 0 && a_ > 0))
-      throw OptionError(
-          "double-integrator-mintime: distance and max_accel must be > 0");
-  }
+      : d_(p.GetDouble("distance")), a_(p.GetDouble("max_accel")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

@@ -36,11 +36,15 @@ class KinematicCar {
     PluginMeta m;
     m.name = "kinematic-car";
     m.version = "1.0";
-    m.description =
-        "kinematic car, 1/2 |x(T) - xbar|^2 + r/2 int (v^2 + s^2)";
+    m.description = "kinematic car, 1/2 |x(T) - xbar|^2 + r/2 int (v^2 + s^2)";
     m.options = {
         {"wheelbase", OptionType::kDouble, "1", "L, m", {}},
-        {"duration", OptionType::kDouble, "5", "T, s", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "5",
+         .description = "T, s",
+         .minimum = 0,
+         .minimum_open = true},
         {"target_x", OptionType::kDouble, "3", "xbar_1, m", {}},
         {"target_y", OptionType::kDouble, "2", "xbar_2, m", {}},
         {"target_theta",
@@ -49,11 +53,12 @@ class KinematicCar {
          "xbar_3, rad",
          {}},
         {"r", OptionType::kDouble, "1e-2", "control regularization", {}},
-        {"steer_limit",
-         OptionType::kDouble,
-         "inf",
-         "|s| <= steer_limit, rad (inf: none)",
-         {}},
+        {.name = "steer_limit",
+         .type = OptionType::kDouble,
+         .default_value = "inf",
+         .description = "|s| <= steer_limit, rad (inf: none)",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
@@ -64,11 +69,7 @@ class KinematicCar {
         target_{p.GetDouble("target_x"), p.GetDouble("target_y"),
                 p.GetDouble("target_theta")},
         r_(p.GetDouble("r")),
-        steer_limit_(p.GetDouble("steer_limit")) {
-    if (!(T_ > 0)) throw OptionError("kinematic-car: duration must be > 0");
-    if (!(steer_limit_ > 0))
-      throw OptionError("kinematic-car: steer_limit must be positive");
-  }
+        steer_limit_(p.GetDouble("steer_limit")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

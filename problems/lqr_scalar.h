@@ -28,15 +28,18 @@ class LqrScalar {
     m.description = "x' = u, min 1/2 int (x^2 + u^2); cosh/sinh optimum";
     m.options = {
         {"x0", OptionType::kDouble, "1", "initial state x(0)", {}},
-        {"duration", OptionType::kDouble, "1", "T, seconds", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "1",
+         .description = "T, seconds",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
 
   explicit LqrScalar(const Options& p)
-      : x0_(p.GetDouble("x0")), T_(p.GetDouble("duration")) {
-    if (!(T_ > 0)) throw OptionError("lqr-scalar: duration must be positive");
-  }
+      : x0_(p.GetDouble("x0")), T_(p.GetDouble("duration")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

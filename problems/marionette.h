@@ -57,9 +57,19 @@ class Marionette {
     m.description = "a chain of " + std::to_string(kMasses) +
                     " masses on stiff springs driven by its handle";
     m.options = {
-        {"k", OptionType::kDouble, "500", "spring stiffness, N/m", {}},
+        {.name = "k",
+         .type = OptionType::kDouble,
+         .default_value = "500",
+         .description = "spring stiffness, N/m",
+         .minimum = 0,
+         .minimum_open = true},
         {"c", OptionType::kDouble, "0.05", "spring damping, N s/m", {}},
-        {"duration", OptionType::kDouble, "2", "T, s", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "2",
+         .description = "T, s",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
@@ -67,10 +77,7 @@ class Marionette {
   explicit Marionette(const Options& p)
       : k_(p.GetDouble("k")),
         c_(p.GetDouble("c")),
-        T_(p.GetDouble("duration")) {
-    if (!(k_ > 0 && T_ > 0))
-      throw OptionError("marionette: k and duration must be positive");
-  }
+        T_(p.GetDouble("duration")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

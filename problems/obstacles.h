@@ -38,18 +38,13 @@ S DiscConstraint(const S& px, const S& py, const Disc& d, double margin) {
 
 // The `margin` parameter every obstacle problem has.
 inline OptionSpec MarginOption(const char* default_value) {
-  return {"margin",
-          OptionType::kDouble,
-          default_value,
-          "clearance the obstacle constraints add to the true geometry, m "
-          "(PlanningView::margin)",
-          {}};
-}
-inline double CheckedMargin(const Options& p, const char* problem) {
-  const double m = p.GetDouble("margin");
-  if (!(m >= 0))
-    throw OptionError(std::string(problem) + ": margin must be >= 0");
-  return m;
+  return {.name = "margin",
+          .type = OptionType::kDouble,
+          .default_value = default_value,
+          .description =
+              "clearance the obstacle constraints add to the true geometry, m "
+              "(PlanningView::margin)",
+          .minimum = 0};
 }
 
 // "(x, y, r), ..." with three decimals: the layout as problems print it.

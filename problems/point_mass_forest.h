@@ -41,7 +41,12 @@ class PointMassForest {
         "double integrator in the plane among 25 discs, min int |a|^2";
     m.options = {
         {"layout_seed", OptionType::kInt, "1", "seed of the disc layout", {}},
-        {"duration", OptionType::kDouble, "10", "T, s", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "10",
+         .description = "T, s",
+         .minimum = 0,
+         .minimum_open = true},
         MarginOption("0.1"),
         {"goal_x", OptionType::kDouble, "10", "p_x(T), m", {}},
         {"goal_y", OptionType::kDouble, "10", "p_y(T), m", {}},
@@ -51,11 +56,9 @@ class PointMassForest {
 
   explicit PointMassForest(const Options& p)
       : T_(p.GetDouble("duration")),
-        margin_(CheckedMargin(p, "point-mass-forest")),
+        margin_(p.GetDouble("margin")),
         goal_{p.GetDouble("goal_x"), p.GetDouble("goal_y")},
-        discs_(Layout(static_cast<uint64_t>(p.GetInt("layout_seed")))) {
-    if (!(T_ > 0)) throw OptionError("point-mass-forest: duration must be > 0");
-  }
+        discs_(Layout(static_cast<uint64_t>(p.GetInt("layout_seed")))) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

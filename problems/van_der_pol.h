@@ -29,7 +29,12 @@ class VanDerPol {
     m.options = {
         {"omega", OptionType::kDouble, "1", "w", {}},
         {"epsilon", OptionType::kDouble, "1", "eps", {}},
-        {"duration", OptionType::kDouble, "2", "T, seconds", {}},
+        {.name = "duration",
+         .type = OptionType::kDouble,
+         .default_value = "2",
+         .description = "T, seconds",
+         .minimum = 0,
+         .minimum_open = true},
     };
     return m;
   }
@@ -37,9 +42,7 @@ class VanDerPol {
   explicit VanDerPol(const Options& p)
       : w_(p.GetDouble("omega")),
         eps_(p.GetDouble("epsilon")),
-        T_(p.GetDouble("duration")) {
-    if (!(T_ > 0)) throw OptionError("van-der-pol: duration must be positive");
-  }
+        T_(p.GetDouble("duration")) {}
 
   ProblemInfo Info() const {
     ProblemInfo info;

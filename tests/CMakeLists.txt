@@ -41,6 +41,17 @@ foreach(v 1 2)
     TRAJBENCH_TEST_VERSION="${v}.0")
 endforeach()
 
+# The same solver built without NDEBUG, as a Debug build is: it loads into
+# a Release host, whose build tag differs from its own only there.
+set(TRAJBENCH_DEBUG_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/versioned_debug)
+trajbench_add_plugin(test_versioned_debug
+  SOURCES plugins/versioned_solver.cpp
+  LIBRARIES trajbench_warnings
+  OUTPUT_DIRECTORY ${TRAJBENCH_DEBUG_PLUGIN_DIR})
+target_compile_definitions(test_versioned_debug PRIVATE
+  TRAJBENCH_TEST_VERSION="3.0")
+target_compile_options(test_versioned_debug PRIVATE -UNDEBUG)
+
 # Test models as a problem library of their own.
 set(TRAJBENCH_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/test_plugins)
 trajbench_add_plugin(test_problems
@@ -73,6 +84,7 @@ target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"
+  TRAJBENCH_DEBUG_PLUGIN_DIR="${TRAJBENCH_DEBUG_PLUGIN_DIR}"
   TRAJBENCH_TEST_PLUGIN_DIR="${TRAJBENCH_TEST_PLUGIN_DIR}")
 # Every plugin of the tree is built before the tests run (they enumerate
 # them at run time).

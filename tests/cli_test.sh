@@ -38,6 +38,11 @@ expect 2 "problem 'double-integrator': unknown option 'mass' (known: distance, d
   "${solve[@]}" --option double-integrator.mass=2
 expect 2 "problem 'double-integrator': malformed value 'far' for option 'distance': expected a number" -- \
   "${solve[@]}" --option double-integrator.distance=far
+# An option outside its declared interval, before anything is created; the
+# listing shows the interval.
+expect 2 "problem 'double-integrator': value -1 out of range for option 'duration': must be above 0" -- \
+  "${solve[@]}" --option double-integrator.duration=-1
+expect 0 "--option newton.armijo_c1=<double> (default '1e-4', in (0, 0.5)): " -- plugins -v
 expect 2 "solver 'ipopt': unknown Ipopt option 'tolerance'" -- \
   "${solve[@]}" --option ipopt.tolerance=1
 expect 2 "solver 'ipopt': malformed value 'abc' for Ipopt option 'max_iter': expected an integer" -- \
@@ -48,12 +53,12 @@ expect 2 "option 'nlopt.algorithm=LD_MMA' names no plugin of this run" -- \
   "${solve[@]}" --option nlopt.algorithm=LD_MMA
 expect 2 "intervals" -- "${solve[@]}" --intervals -3
 # Numbers on the command line: no wrap, nothing non-finite.
-expect 2 "Could not convert: --intervals = 99999999999999999999" -- "${solve[@]}" --intervals 99999999999999999999
+expect 2 "--intervals: '99999999999999999999' is not an integer in the range of int" -- "${solve[@]}" --intervals 99999999999999999999
 expect 2 "--tolerance: 'nan' is not a finite number" -- "${solve[@]}" --tolerance nan
 expect 2 "--feasibility-tolerance: '0' must be above 0" -- "${solve[@]}" --feasibility-tolerance 0
 expect 2 "--time-limit: 'inf' is not a finite number" -- "${solve[@]}" --time-limit inf
-expect 2 "--max-iterations: Value 0 not in range" -- "${solve[@]}" --max-iterations 0
-expect 2 "Could not convert: --jobs = 4294967297" -- run /dev/null --jobs 4294967297
+expect 2 "--max-iterations: '0' is out of range [1, 2147483647]" -- "${solve[@]}" --max-iterations 0
+expect 2 "--jobs: '4294967297' is not an integer in the range of int" -- run /dev/null --jobs 4294967297
 expect 2 "--progress-interval: 'nan' is not a finite number" -- run /dev/null --progress-interval nan
 # --param: the problem-parameter spelling of --option (it must name the
 # run's problem); J* = 12 d^2 / T^3 = 48 for d = 2.
@@ -65,6 +70,10 @@ expect 0 "objective          48" -- \
 expect 0 "ABI version mismatch: plugin has 999" -- plugins --plugin-dir "$broken"
 expect 0 "no entry point 'trajbench_plugin_descriptor'" -- plugins --plugin-dir "$broken"
 expect 0 "solver         throwing-solver" -- plugins --plugin-dir "$broken"
+expect 1 "failed to load:" -- plugins --strict --plugin-dir "$broken"
+expect 0 "searched: " -- plugins --strict
+expect 2 "these libraries failed to load, it may be in one of them:" -- \
+  solve --plugin-dir "$broken" --problem cartpole --transcription hermite-simpson --solver snopt
 expect 1 "deliberate failure in the constructor" -- \
   solve --plugin-dir "$broken" --problem cartpole --transcription hermite-simpson --solver throwing-solver
 forest=(solve --problem point-mass-forest --transcription hermite-simpson --solver ipopt

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs the SDK, builds plugins out of tree against it with
 # find_package(trajbench) (an initializer, and a problem whose derivative
-# code is generated at build time by trajbench_generate_derivatives), and
-# loads them through --plugin-dir.
+# code is generated at build time by trajbench_generate_derivatives), in
+# Release and in Debug, and loads them through --plugin-dir.
 set -euo pipefail
 src=$1
 build=$2
@@ -33,6 +33,25 @@ assert abs(r["objective"] - 12) < 1e-8, r["objective"]
 init = [p for p in r["plugins"] if p["role"] == "initializer"][0]
 assert init["name"] == "example-hold", init
 print("ok: out-of-tree initializer", init["path"], "objective", r["objective"])
+PY
+
+# The same plugins built in Debug (NDEBUG undefined) load into the Release
+# host and run: the loader compares build tags without NDEBUG.
+cmake -S "$src/tests/install/example_plugin" -B "$work/debug" \
+  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Debug > "$work/configure-debug.log"
+cmake --build "$work/debug" > "$work/build-debug.log"
+listing=$("$tb" plugins -v --strict --plugin-dir "$work/debug/plugins")
+grep -q "problem        example-pendulum" <<<"$listing"
+grep -q "\[built without NDEBUG\]" <<<"$listing"
+out=$("$tb" solve --plugin-dir "$work/debug/plugins" --problem example-pendulum \
+  --transcription hermite-simpson --solver ipopt --intervals 20 --json)
+python3 - "$out" <<'PY'
+import json, sys
+r = json.loads(sys.argv[1])
+assert r["status"] == "solved", r["status"]
+problem = [p for p in r["plugins"] if p["role"] == "problem"][0]
+assert ";debug;" in problem["build_tag"], problem
+print("ok: Debug build loads and solves, tag", problem["build_tag"])
 PY
 
 # The out-of-tree problem uses its generated point Hessians, and solves by

@@ -48,6 +48,57 @@ TEST(Loader, RejectsAnotherBuildTag) {
             "'" TRAJBENCH_BUILD_TAG "'");
 }
 
+// Built without NDEBUG (tests/CMakeLists.txt), as a Debug build is: its
+// tag differs from the host's in that element only, and it loads, runs,
+// and keeps its own tag in its record.
+TEST(Loader, LoadsAPluginBuiltWithoutNdebug) {
+  Registry r;
+  r.LoadAll({TRAJBENCH_DEBUG_PLUGIN_DIR});
+  ASSERT_TRUE(r.failures().empty()) << r.failures()[0].reason;
+  const PluginRecord& rec = r.Require(PluginKind::kSolver, "versioned-solver");
+  EXPECT_EQ(rec.version, "3.0");
+  EXPECT_NE(rec.build_tag.find(";debug;"), std::string::npos) << rec.build_tag;
+  EXPECT_NE(rec.build_tag, TRAJBENCH_BUILD_TAG);
+  EXPECT_EQ(rec.Identity().at("build_tag"), rec.build_tag);
+  auto solver = Registry::Create<Solver>(rec, {});
+  EXPECT_NE(solver, nullptr);
+}
+
+TEST(Loader, BuildTagsAreComparedWithoutTheirNdebugElement) {
+  const std::string host =
+      "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx202002";
+  EXPECT_TRUE(BuildTagsCompatible(host, host));
+  EXPECT_TRUE(BuildTagsCompatible(
+      "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;debug;cxx202002", host));
+  EXPECT_FALSE(BuildTagsCompatible(
+      "gcc-12.2;libstdc++-cxx11abi1-debugmode;eigen-3.4.0;debug;cxx202002",
+      host));
+  EXPECT_FALSE(BuildTagsCompatible(
+      "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.1;ndebug;cxx202002", host));
+  EXPECT_FALSE(BuildTagsCompatible(
+      "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx201703", host));
+  EXPECT_FALSE(BuildTagsCompatible("", host));
+}
+
+// A wanted plugin that is unknown while some libraries failed to load:
+// the message names each failed library with its reason.
+TEST(Loader, AnUnknownPluginNamesTheLibrariesThatFailed) {
+  Registry r;
+  r.LoadLibrary(kBroken + "/broken_bad_abi.so");
+  try {
+    r.Require(PluginKind::kSolver, "snopt");
+    ADD_FAILURE() << "no error";
+  } catch (const UsageError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("unknown solver 'snopt'"), std::string::npos) << what;
+    EXPECT_NE(what.find("these libraries failed to load"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find(kBroken + "/broken_bad_abi.so: ABI version mismatch"),
+              std::string::npos)
+        << what;
+  }
+}
+
 TEST(Loader, RejectsALibraryWithoutEntryPoint) {
   Registry r;
   r.LoadLibrary(kBroken + "/broken_no_entry.so");

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <climits>
+#include <cmath>
+
+#include "trajbench/numbers.h"
+
 namespace trajbench {
 namespace {
 
@@ -47,6 +52,116 @@ TEST(Options, ErrorsNameTheKeyAndTheValue) {
             "malformed value 'maybe' for option 'verbose': expected a bool "
             "(true/false, 1/0, yes/no, on/off)");
   EXPECT_EQ(message({{"anything", "1"}}, true), "(accepted)");
+}
+
+const std::vector<OptionSpec> kRanged = {
+    {.name = "c1",
+     .type = OptionType::kDouble,
+     .default_value = "1e-4",
+     .description = "Armijo constant",
+     .minimum = 0,
+     .maximum = 0.5,
+     .minimum_open = true,
+     .maximum_open = true},
+    {.name = "substeps",
+     .type = OptionType::kInt,
+     .default_value = "4",
+     .description = "steps per interval",
+     .minimum = 1},
+    {.name = "growth",
+     .type = OptionType::kDouble,
+     .default_value = "2",
+     .description = "step growth",
+     .minimum = 1},
+    {.name = "cap",
+     .type = OptionType::kDouble,
+     .default_value = "0",
+     .description = "at most 10",
+     .maximum = 10,
+     .maximum_open = true},
+};
+
+std::string ResolveMessage(
+    const std::vector<OptionSpec>& specs,
+    const std::vector<std::pair<std::string, std::string>>& overrides) {
+  try {
+    Options::Resolve(specs, overrides, false);
+  } catch (const OptionError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(Options, DeclaredIntervalsAreCheckedAtTheirBounds) {
+  EXPECT_EQ(ResolveMessage(kRanged, {{"c1", "0.25"},
+                                     {"substeps", "1"},
+                                     {"growth", "1"},
+                                     {"cap", "-1e300"}}),
+            "(accepted)");
+  // Open bounds exclude the bound itself; closed ones include it.
+  EXPECT_EQ(ResolveMessage(kRanged, {{"c1", "0.5"}}),
+            "value 0.5 out of range for option 'c1': must be in (0, 0.5)");
+  EXPECT_EQ(ResolveMessage(kRanged, {{"c1", "0"}}),
+            "value 0 out of range for option 'c1': must be in (0, 0.5)");
+  EXPECT_EQ(ResolveMessage(kRanged, {{"substeps", "0"}}),
+            "value 0 out of range for option 'substeps': must be at least 1");
+  EXPECT_EQ(ResolveMessage(kRanged, {{"growth", "0.999"}}),
+            "value 0.999 out of range for option 'growth': must be at least 1");
+  EXPECT_EQ(ResolveMessage(kRanged, {{"cap", "10"}}),
+            "value 10 out of range for option 'cap': must be below 10");
+  // Infinities are numbers, and out of every bounded side.
+  EXPECT_EQ(ResolveMessage(kRanged, {{"growth", "inf"}}), "(accepted)");
+  EXPECT_EQ(ResolveMessage(kRanged, {{"cap", "inf"}}),
+            "value inf out of range for option 'cap': must be below 10");
+  // A malformed value says the interval too.
+  EXPECT_EQ(ResolveMessage(kRanged, {{"substeps", "x"}}),
+            "malformed value 'x' for option 'substeps': expected an integer "
+            "at least 1");
+}
+
+TEST(Options, ADefaultOutsideItsOwnIntervalIsThePluginsError) {
+  std::vector<OptionSpec> bad = kRanged;
+  bad[1].default_value = "0";
+  EXPECT_EQ(ResolveMessage(bad, {}),
+            "declared default: value 0 out of range for option 'substeps': "
+            "must be at least 1");
+}
+
+TEST(Options, RangeTextNamesTheInterval) {
+  EXPECT_EQ(OptionRangeText(kRanged[0]), "in (0, 0.5)");
+  EXPECT_EQ(OptionRangeText(kRanged[1]), "at least 1");
+  EXPECT_EQ(OptionRangeText(kRanged[3]), "below 10");
+  EXPECT_EQ(OptionRangeText(kSpecs[0]), "");
+  OptionSpec closed = kRanged[0];
+  closed.minimum_open = closed.maximum_open = false;
+  closed.maximum = 0.1;
+  EXPECT_EQ(OptionRangeText(closed), "in [0, 0.1]");
+}
+
+TEST(Numbers, IntegersAreWholeDecimalTokensAndNeverWrap) {
+  EXPECT_EQ(ParseInt("42"), 42);
+  EXPECT_EQ(ParseInt("-7"), -7);
+  EXPECT_EQ(ParseInt("+7"), 7);
+  EXPECT_EQ(ParseInt("2147483647"), INT_MAX);
+  EXPECT_EQ(ParseInt("2147483648"), std::nullopt);
+  EXPECT_EQ(ParseInt("4294967297"), std::nullopt);  // Not 1.
+  EXPECT_EQ(ParseInteger("4294967297"), 4294967297LL);
+  EXPECT_EQ(ParseInteger("99999999999999999999"), std::nullopt);
+  for (const char* bad : {"", " 1", "1 ", "1.0", "1e3", "0x10", "12abc", "-"}) {
+    EXPECT_EQ(ParseInt(bad), std::nullopt) << "'" << bad << "'";
+  }
+}
+
+TEST(Numbers, RealsRefuseNaNAndKeepInfinitiesForTheCaller) {
+  EXPECT_EQ(ParseReal("1e-8"), 1e-8);
+  EXPECT_EQ(ParseReal("-2.5"), -2.5);
+  EXPECT_EQ(ParseReal("0x1p3"), 8.0);
+  EXPECT_EQ(ParseReal("inf"), INFINITY);
+  EXPECT_EQ(ParseReal("1e999"), INFINITY);  // Overflow reads as infinite.
+  EXPECT_EQ(ParseReal("1e-999"), 0.0);      // Underflow as the nearest.
+  for (const char* bad : {"", "nan", "NaN", " 1", "1 ", "1,5", "1e", "e5"}) {
+    EXPECT_EQ(ParseReal(bad), std::nullopt) << "'" << bad << "'";
+  }
 }
 
 }  // namespace

@@ -156,6 +156,23 @@ TEST(SuiteTest, ErrorsNameFileLineAndKey) {
       4, {"key 'grids'"});
 }
 
+// A value outside an option's declared interval is refused when the suite
+// is loaded, at the option's line, not by every cell at run time.
+TEST(SuiteTest, OptionsOutOfTheirDeclaredIntervalAreRefusedAtLoad) {
+  ExpectSuiteError(
+      "problems: [double-integrator]\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers:\n"
+      "  - {name: newton, options: {armijo_c1: 0.7}}\n",
+      4, {"armijo_c1", "value 0.7 out of range", "must be in (0, 0.5)"});
+  ExpectSuiteError(
+      "problems:\n"
+      "  - {problem: double-integrator, params: {duration: -1}}\n"
+      "transcriptions: [hermite-simpson]\n"
+      "solvers: [ipopt]\n",
+      2, {"duration", "must be above 0"});
+}
+
 // Integers are range-checked, never wrapped (4294967297 would be N = 1 as a
 // 32-bit int); every real must be finite.
 TEST(SuiteTest, OversizedIntegersAndNonFiniteRealsAreRefused) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "host/compare.h"
 #include "host/loader.h"
@@ -10,17 +11,18 @@
 #include "host/runner.h"
 #include "host/store.h"
 #include "host/worker.h"
+#include "trajbench/numbers.h"
 
 namespace trajbench::cli {
 
 CLI::Validator FiniteAtLeast(double min, bool strict) {
   return CLI::Validator(
       [min, strict](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) {
+        const std::optional<double> number = ParseReal(text);
+        if (!number || !std::isfinite(*number)) {
           return "'" + text + "' is not a finite number";
         }
+        const double v = *number;
         if (strict ? v <= min : v < min) {
           return "'" + text + "' must be " + (strict ? "above " : "at least ") +
                  CLI::detail::to_string(min);
@@ -29,6 +31,20 @@ CLI::Validator FiniteAtLeast(double min, bool strict) {
       },
       strict ? "FINITE > " + CLI::detail::to_string(min)
              : "FINITE >= " + CLI::detail::to_string(min));
+}
+
+CLI::Validator IntInRange(int min, int max) {
+  return CLI::Validator(
+      [min, max](std::string& text) -> std::string {
+        const std::optional<int> v = ParseInt(text);
+        if (!v) return "'" + text + "' is not an integer in the range of int";
+        if (*v < min || *v > max) {
+          return "'" + text + "' is out of range [" + std::to_string(min) +
+                 ", " + std::to_string(max) + "]";
+        }
+        return "";
+      },
+      "INT in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
 }
 
 struct HarnessCommands::State {
@@ -62,7 +78,7 @@ HarnessCommands::HarnessCommands(CLI::App& app,
   s_->run
       ->add_option("--jobs,-j", o.jobs,
                    "Parallel workers (default: the number of cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntInRange(0, std::numeric_limits<int>::max()));
   s_->run->add_flag("--resume", o.resume,
                     "Run only the cells not yet recorded in the database");
   s_->run->add_option("--shard", o.shard, "Run shard K of N (K/N, 1-based)");

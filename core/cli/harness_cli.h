@@ -14,6 +14,10 @@ namespace trajbench::cli {
 // `strict`). CLI11's own range checks let NaN through.
 CLI::Validator FiniteAtLeast(double min, bool strict);
 
+// An integer option within [min, max], read by trajbench::ParseInt: the
+// command line, suites and option values share one number parser.
+CLI::Validator IntInRange(int min, int max);
+
 class HarnessCommands {
  public:
   // Adds the subcommands; --plugin-dir values go to `plugin_dirs`.

@@ -9,6 +9,7 @@
 // 1 the run could not complete (a plugin failed to create or initialize);
 // 2 a usage error (unknown plugin, option key, malformed value).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -44,7 +45,9 @@ std::string Capabilities(uint64_t c) {
   return s.empty() ? "-" : s;
 }
 
-int ListPlugins(const Registry& registry, bool verbose) {
+// Exits 1 under `strict` if a library failed to load (the listing is the
+// same): a plugin author's build check, and CI's.
+int ListPlugins(const Registry& registry, bool verbose, bool strict) {
   fmt::print("{:<14} {:<20} {:<8} {:<20} {}\n", "kind", "name", "version",
              "backend", "file");
   for (const auto& p : registry.plugins()) {
@@ -52,12 +55,19 @@ int ListPlugins(const Registry& registry, bool verbose) {
                trajbench::PluginKindName(p.kind), p.name, p.version,
                p.backend_version.empty() ? "-" : p.backend_version, p.path);
     if (verbose) {
-      fmt::print("    {} [capabilities: {}]\n", p.description,
-                 Capabilities(p.capabilities));
+      fmt::print("    {} [capabilities: {}]{}\n", p.description,
+                 Capabilities(p.capabilities),
+                 p.build_tag.find(";debug;") != std::string::npos
+                     ? " [built without NDEBUG]"
+                     : "");
       for (const auto& o : p.options) {
-        fmt::print("    --option {}.{}=<{}> (default '{}'): {}\n", p.name,
+        std::string allowed = trajbench::OptionRangeText(o);
+        if (!o.choices.empty()) {
+          allowed = "one of " + fmt::format("{}", fmt::join(o.choices, "|"));
+        }
+        fmt::print("    --option {}.{}=<{}> (default '{}'{}): {}\n", p.name,
                    o.name, trajbench::OptionTypeName(o.type), o.default_value,
-                   o.description);
+                   allowed.empty() ? "" : ", " + allowed, o.description);
       }
       if (p.accepts_extra_options) {
         fmt::print("    --option {}.<any option of the backend>\n", p.name);
@@ -73,7 +83,7 @@ int ListPlugins(const Registry& registry, bool verbose) {
   fmt::print("\nsearched: ");
   for (const auto& d : registry.searched()) fmt::print("{} ", d);
   fmt::print("\n");
-  return 0;
+  return strict && !registry.failures().empty() ? 1 : 0;
 }
 
 int ListProblems(const Registry& registry) {
@@ -122,6 +132,10 @@ int main(int argc, char** argv) {
       app.add_subcommand("plugins", "List plugins and load failures");
   add_dirs(plugins);
   plugins->add_flag("-v,--verbose", verbose, "Show options and capabilities");
+  bool strict = false;
+  plugins->add_flag("--strict", strict,
+                    "Exit 1 if any library failed to load (for CI and "
+                    "plugin authors)");
 
   auto* problems = app.add_subcommand("problems", "List problems");
   add_dirs(problems);
@@ -138,7 +152,7 @@ int main(int argc, char** argv) {
   solve
       ->add_option("--intervals", spec.intervals,
                    "Number of mesh intervals N (default: the problem's)")
-      ->check(CLI::PositiveNumber);
+      ->check(trajbench::cli::IntInRange(1, std::numeric_limits<int>::max()));
   solve
       ->add_option("--grid", spec.knots,
                    "Explicit normalized knots 0,...,1 (instead of --intervals)")
@@ -168,7 +182,7 @@ int main(int argc, char** argv) {
       ->check(trajbench::cli::FiniteAtLeast(0, true));
   solve->add_option("--max-iterations", spec.settings.max_iterations)
       ->default_val(spec.settings.max_iterations)
-      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
+      ->check(trajbench::cli::IntInRange(1, std::numeric_limits<int>::max()));
   solve
       ->add_option("--time-limit", spec.settings.max_wall_time,
                    "Solver-side wall time limit in seconds (0: none)")
@@ -182,7 +196,7 @@ int main(int argc, char** argv) {
       ->add_option("--threads", threads,
                    "BLAS and OpenMP threads (pinned before plugins load)")
       ->default_val(1)
-      ->check(CLI::Range(1, 1024));
+      ->check(trajbench::cli::IntInRange(1, 1024));
 
   trajbench::cli::HarnessCommands harness(app, plugin_dirs);
 
@@ -198,7 +212,7 @@ int main(int argc, char** argv) {
   convergence->add_option("--init", conv.initializer)->default_val("linear");
   convergence->add_option("--intervals", conv_intervals, "List of N")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(trajbench::cli::IntInRange(1, std::numeric_limits<int>::max()));
   convergence->add_option("--option", conv.options,
                           "plugin.key=value (repeatable)");
   convergence->add_option("--tolerance", conv.settings.optimality_tolerance)
@@ -243,7 +257,7 @@ int main(int argc, char** argv) {
   Registry registry(trajbench::host::Loading::kIsolated);
   registry.LoadAll(plugin_dirs);
   try {
-    if (plugins->parsed()) return ListPlugins(registry, verbose);
+    if (plugins->parsed()) return ListPlugins(registry, verbose, strict);
     if (problems->parsed()) return ListProblems(registry);
     if (convergence->parsed()) {
       auto study =

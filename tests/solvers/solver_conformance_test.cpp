@@ -598,14 +598,25 @@ TEST(SolverOptions, InHouseSolversCheckTheirOptions) {
   if (!BuildRegistry().Find(PluginKind::kSolver, "newton")) GTEST_SKIP();
   EXPECT_NE(UsageMessage("newton", {{"hessian", "bfgs"}}).find("'bfgs'"),
             std::string::npos);
-  EXPECT_NE(FactoryMessage("newton", {{"penalty_growth", "1"}})
-                .find("penalty_growth must be greater than 1"),
+  // Each option's interval is declared, so the host refuses a value out of
+  // it before the plugin exists (at suite load, at solve).
+  EXPECT_NE(UsageMessage("newton", {{"penalty_growth", "1"}})
+                .find("value 1 out of range for option 'penalty_growth': "
+                      "must be above 1"),
             std::string::npos);
-  EXPECT_NE(FactoryMessage("gradient-descent", {{"armijo_c1", "2"}})
-                .find("armijo_c1 must be in (0, 1)"),
+  EXPECT_NE(UsageMessage("gradient-descent", {{"armijo_c1", "2"}})
+                .find("must be in (0, 1)"),
             std::string::npos);
-  EXPECT_NE(FactoryMessage("gradient-descent", {{"backtracking_factor", "1"}})
-                .find("backtracking_factor must be in (0, 1)"),
+  // Newton narrows the shared line search's c1 below 1/2.
+  EXPECT_NE(UsageMessage("newton", {{"armijo_c1", "0.5"}})
+                .find("must be in (0, 0.5)"),
+            std::string::npos);
+  EXPECT_NE(UsageMessage("gradient-descent", {{"backtracking_factor", "1"}})
+                .find("must be in (0, 1)"),
+            std::string::npos);
+  // What relates two options stays the plugin's check.
+  EXPECT_NE(FactoryMessage("newton", {{"initial_penalty", "1e11"}})
+                .find("max_penalty must be at least initial_penalty"),
             std::string::npos);
 }
 

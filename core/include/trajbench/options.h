@@ -1,6 +1,7 @@
 // Named, typed plugin options.
 //
-// Every plugin declares its options (name, type, default, description) in its
+// Every plugin declares its options (name, type, default, description, and
+// the allowed values: choices for strings, an interval for numbers) in its
 // metadata, so that the host can list them, reject unknown keys and malformed
 // values before it creates anything, and record every value, defaults
 // included, with the results. A plugin that wraps a library with its own
@@ -9,6 +10,7 @@
 #ifndef TRAJBENCH_OPTIONS_H_
 #define TRAJBENCH_OPTIONS_H_
 
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -25,8 +27,20 @@ struct OptionSpec {
   std::string default_value;
   std::string description;
   // For kString: the allowed values; empty means any string.
-  std::vector<std::string> choices;
+  std::vector<std::string> choices = {};
+  // For kInt and kDouble: the allowed interval, closed at a bound unless
+  // that bound is marked open; an infinite bound leaves that side free.
+  // The host checks it when a suite is loaded and before `solve` creates
+  // the plugin, so a plugin need not check it again.
+  double minimum = -std::numeric_limits<double>::infinity();
+  double maximum = std::numeric_limits<double>::infinity();
+  bool minimum_open = false;  // value > minimum instead of >= minimum.
+  bool maximum_open = false;  // value < maximum instead of <= maximum.
 };
+
+// The allowed interval of a numeric option in words ("at least 1",
+// "in (0, 0.5)"), or "" if it is unbounded.
+std::string OptionRangeText(const OptionSpec& spec);
 
 // Thrown (inside plugins and the host, never across the boundary) for an
 // unknown key or a malformed value. what() names the key and the value.
@@ -38,8 +52,9 @@ class OptionError : public std::runtime_error {
 std::string_view OptionTypeName(OptionType type);
 OptionType OptionTypeFromName(std::string_view name);  // throws OptionError
 
-// Returns an empty string if `value` is a valid value of `spec`, otherwise a
-// message that names the key, the value and what was expected.
+// Returns an empty string if `value` is a valid value of `spec` (its type,
+// its choices, its interval), otherwise a message that names the key, the
+// value and what was expected.
 std::string CheckOptionValue(const OptionSpec& spec, const std::string& value);
 
 // The resolved options of one plugin instance: every declared option with

@@ -8,8 +8,10 @@
 // version and the build tag, keep their place in every ABI version, so the
 // host can check them before it reads or calls anything else. The build tag
 // names what makes C++ objects layout-compatible across the boundary
-// (compiler and version, standard library ABI, Eigen version, NDEBUG,
-// language standard); host and plugin must agree exactly, because the
+// (compiler and version, standard library ABI and debug mode, Eigen
+// version, language standard) and NDEBUG; host and plugin must agree on
+// all but NDEBUG (which changes assertions, not layouts: a Debug plugin
+// loads into a Release host, and its tag is recorded), because the
 // interfaces (Problem, Nlp, Transcription, Solver, Initializer) are abstract
 // C++ classes whose noexcept methods take plain data and whose descriptive
 // structs hold standard containers.
@@ -50,7 +52,7 @@
 #include "trajbench/transcription.h"
 
 // Bumped whenever any interface of the SDK changes incompatibly.
-#define TRAJBENCH_ABI_VERSION 3u
+#define TRAJBENCH_ABI_VERSION 4u
 #define TRAJBENCH_ENTRY_POINT_NAME "trajbench_plugin_descriptor"
 
 #define TRAJBENCH_STR_IMPL(x) #x
@@ -63,7 +65,11 @@
 #else
 #define TRAJBENCH_COMPILER_TAG "unknown-compiler"
 #endif
-#if defined(_GLIBCXX_USE_CXX11_ABI)
+#if defined(_GLIBCXX_USE_CXX11_ABI) && defined(_GLIBCXX_DEBUG)
+// libstdc++'s debug mode changes the containers' layout.
+#define TRAJBENCH_STDLIB_TAG \
+  "libstdc++-cxx11abi" TRAJBENCH_STR(_GLIBCXX_USE_CXX11_ABI) "-debugmode"
+#elif defined(_GLIBCXX_USE_CXX11_ABI)
 #define TRAJBENCH_STDLIB_TAG \
   "libstdc++-cxx11abi" TRAJBENCH_STR(_GLIBCXX_USE_CXX11_ABI)
 #elif defined(_LIBCPP_VERSION)
@@ -92,7 +98,10 @@ typedef struct TrajbenchOptionSpecC {
   const char* type;  // "bool", "int", "double" or "string".
   const char* default_value;
   const char* description;
-  const char* choices;  // '|'-separated allowed values, or "".
+  const char* choices;   // '|'-separated allowed values, or "".
+  double minimum;        // Numeric options: the allowed interval, infinite
+  double maximum;        // where a side is free.
+  uint32_t range_flags;  // Bit 0: minimum open; bit 1: maximum open.
 } TrajbenchOptionSpecC;
 
 typedef struct TrajbenchPluginEntryC {
@@ -233,7 +242,8 @@ struct LibraryStorage {
       }
       spec.push_back({o.name.c_str(), Keep(std::string(OptionTypeName(o.type))),
                       o.default_value.c_str(), o.description.c_str(),
-                      Keep(choices)});
+                      Keep(choices), o.minimum, o.maximum,
+                      (o.minimum_open ? 1u : 0u) | (o.maximum_open ? 2u : 0u)});
     }
     TrajbenchPluginEntryC entry{};
     entry.kind = static_cast<int32_t>(meta.kind);

@@ -17,6 +17,7 @@
 #include <iostream>
 
 #include "host/loader.h"
+#include "trajbench/numbers.h"
 
 namespace trajbench::host {
 namespace {
@@ -43,9 +44,8 @@ void WriteLine(int fd, char tag, const std::string& text) {
 
 double IsolationTimeout() {
   if (const char* env = std::getenv("TRAJBENCH_LOAD_TIMEOUT")) {
-    char* end = nullptr;
-    const double v = std::strtod(env, &end);
-    if (end != env && *end == '\0' && std::isfinite(v) && v > 0) return v;
+    const std::optional<double> v = ParseReal(env);
+    if (v && std::isfinite(*v) && *v > 0) return *v;
   }
   return 30;
 }

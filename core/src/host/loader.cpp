@@ -5,11 +5,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -50,10 +52,33 @@ OptionSpec FromC(const TrajbenchOptionSpecC& c) {
   s.default_value = c.default_value ? c.default_value : "";
   s.description = c.description ? c.description : "";
   if (c.choices != nullptr) s.choices = Split(c.choices, '|');
+  s.minimum = c.minimum;
+  s.maximum = c.maximum;
+  s.minimum_open = (c.range_flags & 1u) != 0;
+  s.maximum_open = (c.range_flags & 2u) != 0;
   return s;
 }
 
 std::string Str(const char* s) { return s ? s : ""; }
+
+// JSON has no infinities: a free side of an option's interval is null.
+nlohmann::json RangeToJson(const OptionSpec& o) {
+  auto bound = [](double b) {
+    return std::isfinite(b) ? nlohmann::json(b) : nlohmann::json(nullptr);
+  };
+  return {{"minimum", bound(o.minimum)},
+          {"maximum", bound(o.maximum)},
+          {"minimum_open", o.minimum_open},
+          {"maximum_open", o.maximum_open}};
+}
+
+void RangeFromJson(const nlohmann::json& j, OptionSpec* o) {
+  const double inf = std::numeric_limits<double>::infinity();
+  o->minimum = j.at("minimum").is_null() ? -inf : j.at("minimum").get<double>();
+  o->maximum = j.at("maximum").is_null() ? inf : j.at("maximum").get<double>();
+  o->minimum_open = j.at("minimum_open").get<bool>();
+  o->maximum_open = j.at("maximum_open").get<bool>();
+}
 
 }  // namespace
 
@@ -126,7 +151,8 @@ nlohmann::json PluginRecord::ToJson() const {
                     {"type", std::string(OptionTypeName(o.type))},
                     {"default", o.default_value},
                     {"description", o.description},
-                    {"choices", o.choices}});
+                    {"choices", o.choices},
+                    {"range", RangeToJson(o)}});
   }
   return {{"kind", static_cast<int>(kind)},
           {"name", name},
@@ -138,7 +164,28 @@ nlohmann::json PluginRecord::ToJson() const {
           {"options", opts},
           {"accepts_extra_options", accepts_extra_options},
           {"path", path},
-          {"build_id", build_id}};
+          {"build_id", build_id},
+          {"build_tag", build_tag}};
+}
+
+nlohmann::json PluginRecord::Identity() const {
+  return {{"name", name},
+          {"version", version},
+          {"backend_version", backend_version},
+          {"path", path},
+          {"build_id", build_id},
+          {"build_tag", build_tag}};
+}
+
+bool BuildTagsCompatible(const std::string& plugin, const std::string& host) {
+  auto layout = [](const std::string& tag) {
+    std::vector<std::string> parts = Split(tag, ';');
+    std::erase_if(parts, [](const std::string& p) {
+      return p == "ndebug" || p == "debug";
+    });
+    return parts;
+  };
+  return layout(plugin) == layout(host);
 }
 
 PluginRecord PluginRecord::FromJson(const nlohmann::json& j) {
@@ -157,11 +204,13 @@ PluginRecord PluginRecord::FromJson(const nlohmann::json& j) {
     s.default_value = o.at("default").get<std::string>();
     s.description = o.at("description").get<std::string>();
     s.choices = o.at("choices").get<std::vector<std::string>>();
+    RangeFromJson(o.at("range"), &s);
     r.options.push_back(std::move(s));
   }
   r.accepts_extra_options = j.at("accepts_extra_options").get<bool>();
   r.path = j.at("path").get<std::string>();
   r.build_id = j.at("build_id").get<std::string>();
+  r.build_tag = j.at("build_tag").get<std::string>();
   return r;
 }
 
@@ -270,7 +319,7 @@ void Registry::LoadInProcess(const std::string& path) {
     return;
   }
   const std::string tag = Str(d->build_tag);
-  if (tag != TRAJBENCH_BUILD_TAG) {
+  if (!BuildTagsCompatible(tag, TRAJBENCH_BUILD_TAG)) {
     failures_.push_back({path, "build tag mismatch: plugin built as '" + tag +
                                    "', host is '" TRAJBENCH_BUILD_TAG "'"});
     return;
@@ -290,6 +339,7 @@ void Registry::LoadInProcess(const std::string& path) {
     const TrajbenchPluginEntryC& e = d->entries[i];
     PluginRecord r;
     r.build_id = build_id;
+    r.build_tag = tag;
     r.kind = static_cast<PluginKind>(e.kind);
     r.name = Str(e.name);
     r.version = Str(e.version);
@@ -333,9 +383,19 @@ const PluginRecord& Registry::Require(PluginKind kind,
   for (const PluginRecord& r : plugins_) {
     if (r.kind == kind) known += (known.empty() ? "" : ", ") + r.name;
   }
-  throw UsageError("unknown " + std::string(PluginKindName(kind)) + " '" +
-                   name + "' (known: " + (known.empty() ? "none" : known) +
-                   ")");
+  // A library that failed to load declares nothing, so the wanted plugin
+  // may be in one of them: name each with its reason.
+  std::string failed;
+  for (const LoadFailure& f : failures_) {
+    failed += "\n  " + f.path + ": " + f.reason;
+  }
+  throw UsageError(
+      "unknown " + std::string(PluginKindName(kind)) + " '" + name +
+      "' (known: " + (known.empty() ? "none" : known) + ")" +
+      (failed.empty() ? ""
+                      : "; these libraries failed to load, it may be in "
+                        "one of them:" +
+                            failed));
 }
 
 Options Registry::ResolveOptions(const PluginRecord& plugin,

@@ -62,14 +62,28 @@ struct PluginRecord {
   std::string path;  // The library file.
   // 16 hex digits: FNV-1a of the library file's bytes (FileDigest).
   std::string build_id;
+  // TRAJBENCH_BUILD_TAG as the library was built: equal to the host's but
+  // perhaps for NDEBUG (see BuildTagsCompatible).
+  std::string build_tag;
   // Null for a record read by a child process (Loading::kIsolated).
   std::shared_ptr<Library> library;
   const TrajbenchPluginEntryC* entry = nullptr;
 
   // Everything but the handles; FromJson(ToJson()) round-trips.
   nlohmann::json ToJson() const;
+  // What identifies the build in a result's provenance: name, version,
+  // backend_version, path, build_id, build_tag.
+  nlohmann::json Identity() const;
   static PluginRecord FromJson(const nlohmann::json& j);
 };
+
+// Whether a library built with build tag `plugin` can be loaded into a host
+// built with `host`: the tags must be equal but for their NDEBUG element.
+// NDEBUG changes no layout of what crosses the boundary (assertions only:
+// the standard library's and Eigen's containers are the same with and
+// without it; libstdc++'s debug mode, which changes them, is a separate
+// element of the tag), so a Debug plugin runs in a Release host.
+bool BuildTagsCompatible(const std::string& plugin, const std::string& host);
 
 struct LoadFailure {
   std::string path;

@@ -181,12 +181,9 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec) {
     auto& dst = r.options[role.role];
     for (const auto& [k, v] : resolved.values()) dst[k] = v;
     for (const auto& [k, v] : resolved.extras()) dst[k] = v;
-    r.plugins.push_back({{"role", role.role},
-                         {"name", role.rec->name},
-                         {"version", role.rec->version},
-                         {"backend_version", role.rec->backend_version},
-                         {"path", role.rec->path},
-                         {"build_id", role.rec->build_id}});
+    nlohmann::json identity = role.rec->Identity();
+    identity["role"] = role.role;
+    r.plugins.push_back(std::move(identity));
   }
 
   if (!spec.knots.empty()) {

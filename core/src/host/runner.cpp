@@ -5,7 +5,6 @@
 #include <signal.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -19,6 +18,7 @@
 #include "host/suite.h"
 #include "host/verdict.h"
 #include "host/worker.h"
+#include "trajbench/numbers.h"
 
 namespace trajbench::host {
 namespace {
@@ -43,20 +43,15 @@ std::string CellLine(const Cell& c) {
 // "K/N" with 1 <= K <= N, both range-checked (sscanf's %d would wrap
 // 4294967297 to 1): --shard, and the shard an experiment recorded.
 bool ParseShard(const std::string& text, int* k, int* n) {
-  auto number = [](const std::string& t) {
-    errno = 0;
-    char* end = nullptr;
-    const long long v = std::strtoll(t.c_str(), &end, 10);
-    if (t.empty() || *end != '\0' || errno == ERANGE || v < 1 ||
-        v > std::numeric_limits<int>::max()) {
-      return -1;
-    }
-    return static_cast<int>(v);
-  };
   const auto slash = text.find('/');
   if (slash == std::string::npos) return false;
-  *k = number(text.substr(0, slash));
-  *n = number(text.substr(slash + 1));
+  const std::optional<int> a =
+      ParseInt(std::string_view(text).substr(0, slash));
+  const std::optional<int> b =
+      ParseInt(std::string_view(text).substr(slash + 1));
+  if (!a || !b) return false;
+  *k = *a;
+  *n = *b;
   return *k >= 1 && *n >= 1 && *k <= *n;
 }
 
@@ -147,12 +142,9 @@ int RunSuite(const RunOptions& opt) {
     info.command = opt.command;
     info.plugins = nlohmann::json::array();
     for (const auto& p : registry.plugins()) {
-      info.plugins.push_back({{"kind", PluginKindName(p.kind)},
-                              {"name", p.name},
-                              {"version", p.version},
-                              {"backend_version", p.backend_version},
-                              {"path", p.path},
-                              {"build_id", p.build_id}});
+      nlohmann::json identity = p.Identity();
+      identity["kind"] = PluginKindName(p.kind);
+      info.plugins.push_back(std::move(identity));
     }
     int64_t experiment = store.BeginExperiment(info);
 
@@ -281,6 +273,7 @@ int RunSuite(const RunOptions& opt) {
     sigaction(SIGXFSZ, &old_xfsz, nullptr);
     if (!write_error.empty()) {
       std::string marked = "marked failed";
+      lock.ReleaseReserve();  // Room to mark it, if the disk is full.
       try {
         store.EndExperiment(experiment, "failed");
       } catch (const StoreError& e) {

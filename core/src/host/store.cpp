@@ -512,8 +512,9 @@ WriterLock::WriterLock(const std::string& db) : path_(db + ".lock") {
       close(fd_);
       fd_ = -1;
       if (e == EWOULDBLOCK) {
+        // The pid's line, before the reserve's zeros.
         std::string holder(pid, n > 0 ? static_cast<size_t>(n) : 0);
-        while (!holder.empty() && holder.back() == '\n') holder.pop_back();
+        holder = holder.substr(0, holder.find_first_of(std::string("\n\0", 2)));
         throw StoreError(fmt::format(
             "{}: another trajbench process (pid {}) is writing to this "
             "database (lock {}); wait for it to end, or use another --db",
@@ -536,6 +537,22 @@ WriterLock::WriterLock(const std::string& db) : path_(db + ".lock") {
   if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) !=
                                     static_cast<ssize_t>(pid.size())) {
     // The pid is for the message only; the lock holds without it.
+  }
+  pid_bytes_ = static_cast<off_t>(pid.size());
+  // The reserve: real blocks (zeros written, not a hole), so that freeing
+  // them gives SQLite room for the journal and the pages of one UPDATE.
+  // Where there is no room for it, the run goes on without one.
+  const std::vector<char> zeros(kReserveBytes, 0);
+  if (pwrite(fd_, zeros.data(), zeros.size(), pid_bytes_) !=
+          static_cast<ssize_t>(zeros.size()) ||
+      fdatasync(fd_) != 0) {
+    ReleaseReserve();
+  }
+}
+
+void WriterLock::ReleaseReserve() {
+  if (fd_ >= 0 && ftruncate(fd_, pid_bytes_) != 0) {
+    // Nothing more to free.
   }
 }
 

@@ -110,9 +110,17 @@ class WriterLock {
   WriterLock(const WriterLock&) = delete;
   WriterLock& operator=(const WriterLock&) = delete;
 
+  // The lock file also holds kReserveBytes of the database's filesystem
+  // (written when the lock is taken, where there is room), so that a run
+  // stopped by a full disk can still mark its experiment failed: this
+  // frees them. Idempotent.
+  void ReleaseReserve();
+  static constexpr size_t kReserveBytes = 64 * 1024;
+
  private:
   std::string path_;
   int fd_ = -1;
+  off_t pid_bytes_ = 0;
 };
 
 // The runs table as rows of column name -> value (null, number or text).

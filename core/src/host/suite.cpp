@@ -6,7 +6,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -19,6 +18,7 @@
 
 #include "host/isolate.h"
 #include "host/provenance.h"
+#include "trajbench/numbers.h"
 #include "trajbench/transcription.h"
 
 namespace trajbench::host {
@@ -112,17 +112,13 @@ class Reader {
   }
   double Double(const YAML::Node& n, const std::string& key) const {
     std::string s = Scalar(n, key);
-    char* end = nullptr;
-    double v = std::strtod(s.c_str(), &end);
-    if (s.empty() || *end != '\0') {
-      Fail(n.Mark(), key, fmt::format("expected a number, got '{}'", s));
-    }
+    const std::optional<double> v = ParseReal(s);
     // Every real a suite holds (limits, tolerances, knots) must be finite:
     // an infinite limit or a NaN tolerance would fail every cell later.
-    if (!std::isfinite(v)) {
+    if (!v || !std::isfinite(*v)) {
       Fail(n.Mark(), key, fmt::format("expected a finite number, got '{}'", s));
     }
-    return v;
+    return *v;
   }
   bool Bool(const YAML::Node& n, const std::string& key) const {
     std::string s = Scalar(n, key);
@@ -132,21 +128,21 @@ class Reader {
   }
   int Int(const YAML::Node& n, const std::string& key, int min) const {
     std::string s = Scalar(n, key);
-    char* end = nullptr;
-    errno = 0;
-    long long v = std::strtoll(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0') {
-      Fail(n.Mark(), key, fmt::format("expected an integer, got '{}'", s));
-    }
     // Out of range for an int: refused, never wrapped.
-    if (errno == ERANGE || v > std::numeric_limits<int>::max() ||
-        v < std::numeric_limits<int>::min()) {
+    const std::optional<int> v = ParseInt(s);
+    const size_t sign = !s.empty() && (s[0] == '-' || s[0] == '+') ? 1 : 0;
+    const bool digits =
+        s.size() > sign && s.find_first_not_of("0123456789", sign) == s.npos;
+    if (!v && digits) {
       Fail(n.Mark(), key,
            fmt::format("'{}' is out of range (at most {})", s,
                        std::numeric_limits<int>::max()));
     }
-    if (v < min) Fail(n.Mark(), key, fmt::format("must be at least {}", min));
-    return static_cast<int>(v);
+    if (!v) {
+      Fail(n.Mark(), key, fmt::format("expected an integer, got '{}'", s));
+    }
+    if (*v < min) Fail(n.Mark(), key, fmt::format("must be at least {}", min));
+    return *v;
   }
   // A value or a list of values.
   std::vector<int> IntList(const YAML::Node& n, const std::string& key,

@@ -1,11 +1,13 @@
 #include "trajbench/options.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <set>
 
+#include "trajbench/numbers.h"
 #include "trajbench/plugin_meta.h"
 
 namespace trajbench {
@@ -23,26 +25,27 @@ bool ParseBool(const std::string& v, bool* out) {
   return false;
 }
 
-bool ParseInt(const std::string& v, int* out) {
-  if (v.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  long x = std::strtol(v.c_str(), &end, 10);
-  if (errno != 0 || *end != '\0' || x < INT32_MIN || x > INT32_MAX) {
-    return false;
+// A bound as the user reads it: integers without a decimal point, reals in
+// their shortest exact form.
+std::string BoundText(double b) {
+  if (std::isinf(b)) return b > 0 ? "inf" : "-inf";
+  if (b == std::floor(b) && std::fabs(b) < 1e15) {
+    return std::to_string(static_cast<long long>(b));
   }
-  *out = static_cast<int>(x);
-  return true;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", b);
+  for (int precision = 1; precision < 17; ++precision) {
+    char shorter[32];
+    std::snprintf(shorter, sizeof shorter, "%.*g", precision, b);
+    if (ParseReal(shorter) == b) return shorter;
+  }
+  return buf;
 }
 
-bool ParseDouble(const std::string& v, double* out) {
-  if (v.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  double x = std::strtod(v.c_str(), &end);
-  if (errno != 0 || *end != '\0' || std::isnan(x)) return false;
-  *out = x;
-  return true;
+bool InRange(const OptionSpec& spec, double v) {
+  const bool above = spec.minimum_open ? v > spec.minimum : v >= spec.minimum;
+  const bool below = spec.maximum_open ? v < spec.maximum : v <= spec.maximum;
+  return above && below;
 }
 
 }  // namespace
@@ -83,22 +86,41 @@ std::string_view PluginKindName(PluginKind kind) {
   return "unknown";
 }
 
+std::string OptionRangeText(const OptionSpec& spec) {
+  const bool low = std::isfinite(spec.minimum);
+  const bool high = std::isfinite(spec.maximum);
+  if (low && high) {
+    return "in " + std::string(spec.minimum_open ? "(" : "[") +
+           BoundText(spec.minimum) + ", " + BoundText(spec.maximum) +
+           (spec.maximum_open ? ")" : "]");
+  }
+  if (low) {
+    return (spec.minimum_open ? "above " : "at least ") +
+           BoundText(spec.minimum);
+  }
+  if (high) {
+    return (spec.maximum_open ? "below " : "at most ") +
+           BoundText(spec.maximum);
+  }
+  return "";
+}
+
 std::string CheckOptionValue(const OptionSpec& spec, const std::string& value) {
-  bool b;
-  int i;
-  double d;
   std::string expected;
+  std::optional<double> number;
   switch (spec.type) {
-    case OptionType::kBool:
+    case OptionType::kBool: {
+      bool b;
       if (ParseBool(value, &b)) return "";
       expected = "a bool (true/false, 1/0, yes/no, on/off)";
       break;
+    }
     case OptionType::kInt:
-      if (ParseInt(value, &i)) return "";
+      if (const std::optional<int> i = ParseInt(value)) number = *i;
       expected = "an integer";
       break;
     case OptionType::kDouble:
-      if (ParseDouble(value, &d)) return "";
+      number = ParseReal(value);
       expected = "a number";
       break;
     case OptionType::kString:
@@ -111,8 +133,14 @@ std::string CheckOptionValue(const OptionSpec& spec, const std::string& value) {
       for (const std::string& c : spec.choices) expected += " '" + c + "'";
       break;
   }
+  if (number) {
+    if (InRange(spec, *number)) return "";
+    return "value " + value + " out of range for option '" + spec.name +
+           "': must be " + OptionRangeText(spec);
+  }
+  const std::string range = OptionRangeText(spec);
   return "malformed value '" + value + "' for option '" + spec.name +
-         "': expected " + expected;
+         "': expected " + expected + (range.empty() ? "" : " " + range);
 }
 
 Options Options::Resolve(
@@ -121,6 +149,10 @@ Options Options::Resolve(
     bool accept_extra) {
   Options out;
   for (const OptionSpec& s : specs) {
+    // A default outside its own declaration is the plugin's error; caught
+    // here, it names the plugin's option rather than failing later.
+    const std::string why = CheckOptionValue(s, s.default_value);
+    if (!why.empty()) throw OptionError("declared default: " + why);
     out.values_[s.name] = s.default_value;
     out.types_[s.name] = s.type;
   }
@@ -164,17 +196,15 @@ bool Options::GetBool(const std::string& name) const {
 }
 
 int Options::GetInt(const std::string& name) const {
-  int i = 0;
-  if (!ParseInt(Raw(name), &i))
-    throw OptionError("option '" + name + "' is not an integer");
-  return i;
+  const std::optional<int> i = ParseInt(Raw(name));
+  if (!i) throw OptionError("option '" + name + "' is not an integer");
+  return *i;
 }
 
 double Options::GetDouble(const std::string& name) const {
-  double d = 0;
-  if (!ParseDouble(Raw(name), &d))
-    throw OptionError("option '" + name + "' is not a number");
-  return d;
+  const std::optional<double> d = ParseReal(Raw(name));
+  if (!d) throw OptionError("option '" + name + "' is not a number");
+  return *d;
 }
 
 const std::string& Options::GetString(const std::string& name) const {

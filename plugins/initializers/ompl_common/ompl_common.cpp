@@ -124,10 +124,7 @@ Budget Budget::From(const Options& o, const std::string& plugin) {
   b.seed = o.GetInt("seed");
   b.clearance = o.GetDouble("clearance");
   b.optimize = o.GetBool("optimize");
-  if (!(b.time > 0)) throw OptionError(plugin + ": time must be > 0");
-  if (b.iterations < 0) throw OptionError(plugin + ": iterations must be >= 0");
-  if (b.seed < 0) throw OptionError(plugin + ": seed must be >= 0");
-  return b;
+  return b;  // Each option's interval is declared in BudgetOptions().
 }
 
 std::vector<OptionSpec> BudgetOptions(const char* planner,
@@ -143,13 +140,23 @@ std::vector<OptionSpec> BudgetOptions(const char* planner,
        "least clearance of a valid state from the obstacle constraints "
        "(which include the problem's margin), m",
        {}},
-      {"time", OptionType::kDouble, time, "planning budget, s", {}},
-      {"iterations",
-       OptionType::kInt,
-       iterations,
-       "planning budget in planner iterations (0: none); deterministic",
-       {}},
-      {"seed", OptionType::kInt, "0", "seed of OMPL's RNG (cell's seed)", {}},
+      {.name = "time",
+       .type = OptionType::kDouble,
+       .default_value = time,
+       .description = "planning budget, s",
+       .minimum = 0,
+       .minimum_open = true},
+      {.name = "iterations",
+       .type = OptionType::kInt,
+       .default_value = iterations,
+       .description =
+           "planning budget in planner iterations (0: none); deterministic",
+       .minimum = 0},
+      {.name = "seed",
+       .type = OptionType::kInt,
+       .default_value = "0",
+       .description = "seed of OMPL's RNG (cell's seed)",
+       .minimum = 0},
       {"optimize",
        OptionType::kBool,
        "false",

@@ -99,21 +99,21 @@ class OmplControl final : public InitializerBase {
         "an OMPL control-based planner propagating the problem's dynamics: "
         "a dynamically consistent guess";
     m.options = {
-        {"step",
-         OptionType::kDouble,
-         "0",
-         "propagation step, s (0: the grid's smallest spacing)",
-         {}},
-        {"max_steps",
-         OptionType::kInt,
-         "10",
-         "longest control duration, in propagation steps",
-         {}},
-        {"substeps",
-         OptionType::kInt,
-         "4",
-         "RK4 steps per propagation step",
-         {}},
+        {.name = "step",
+         .type = OptionType::kDouble,
+         .default_value = "0",
+         .description = "propagation step, s (0: the grid's smallest spacing)",
+         .minimum = 0},
+        {.name = "max_steps",
+         .type = OptionType::kInt,
+         .default_value = "10",
+         .description = "longest control duration, in propagation steps",
+         .minimum = 1},
+        {.name = "substeps",
+         .type = OptionType::kInt,
+         .default_value = "4",
+         .description = "RK4 steps per propagation step",
+         .minimum = 1},
     };
     for (OptionSpec& o :
          ompl_init::BudgetOptions("SST", ompl_init::PlannerNames(Planners()),
@@ -127,12 +127,7 @@ class OmplControl final : public InitializerBase {
       : budget_(ompl_init::Budget::From(o, "ompl-control")),
         step_(o.GetDouble("step")),
         max_steps_(o.GetInt("max_steps")),
-        substeps_(o.GetInt("substeps")) {
-    if (!(step_ >= 0)) throw OptionError("ompl-control: step must be >= 0");
-    if (max_steps_ < 1)
-      throw OptionError("ompl-control: max_steps must be >= 1");
-    if (substeps_ < 1) throw OptionError("ompl-control: substeps must be >= 1");
-  }
+        substeps_(o.GetInt("substeps")) {}
 
  protected:
   Trajectory DoInitialize(const Problem& problem, const Grid& grid,

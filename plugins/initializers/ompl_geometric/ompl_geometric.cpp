@@ -96,11 +96,15 @@ class OmplGeometric final : public InitializerBase {
         "an OMPL geometric planner's path in the configuration space, "
         "time-parameterized, with inverse-dynamics controls";
     m.options = {
-        {"resolution",
-         OptionType::kDouble,
-         "0.005",
-         "motion validation resolution, fraction of the space's extent",
-         {}},
+        {.name = "resolution",
+         .type = OptionType::kDouble,
+         .default_value = "0.005",
+         .description =
+             "motion validation resolution, fraction of the space's extent",
+         .minimum = 0,
+         .maximum = 1,
+         .minimum_open = true,
+         .maximum_open = true},
     };
     for (OptionSpec& o : ompl_init::BudgetOptions(
              "RRTConnect", ompl_init::PlannerNames(Planners()), "2", "0",
@@ -112,10 +116,7 @@ class OmplGeometric final : public InitializerBase {
 
   explicit OmplGeometric(const Options& o)
       : budget_(ompl_init::Budget::From(o, "ompl-geometric")),
-        resolution_(o.GetDouble("resolution")) {
-    if (!(resolution_ > 0 && resolution_ < 1))
-      throw OptionError("ompl-geometric: resolution must be in (0, 1)");
-  }
+        resolution_(o.GetDouble("resolution")) {}
 
  protected:
   Trajectory DoInitialize(const Problem& problem, const Grid& grid,

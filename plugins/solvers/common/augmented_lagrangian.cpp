@@ -239,33 +239,42 @@ bool Deadline::Passed() const {
 std::vector<OptionSpec> Options::Specs(int default_max_inner_iterations) {
   return {
       // The line search of both solvers (Nocedal and Wright, 3.1).
-      {"armijo_c1",
-       OptionType::kDouble,
-       "1e-4",
-       "c1 of the sufficient-decrease condition (N&W 3.4)",
-       {}},
-      {"backtracking_factor",
-       OptionType::kDouble,
-       "0.5",
-       "the trial step is multiplied by this until it decreases enough",
-       {}},
-      {"max_inner_iterations",
-       OptionType::kInt,
-       std::to_string(default_max_inner_iterations),
-       "steps per augmented-Lagrangian subproblem (the total is "
-       "SolveSettings::max_iterations)",
-       {}},
-      {"initial_penalty",
-       OptionType::kDouble,
-       "10",
-       "rho_0 of the augmented Lagrangian",
-       {}},
-      {"penalty_growth",
-       OptionType::kDouble,
-       "10",
-       "rho is multiplied by this when the residual does not fall below "
-       "eta_k (N&W Algorithm 17.4)",
-       {}},
+      {.name = "armijo_c1",
+       .type = OptionType::kDouble,
+       .default_value = "1e-4",
+       .description = "c1 of the sufficient-decrease condition (N&W 3.4)",
+       .minimum = 0,
+       .maximum = 1,
+       .minimum_open = true,
+       .maximum_open = true},
+      {.name = "backtracking_factor",
+       .type = OptionType::kDouble,
+       .default_value = "0.5",
+       .description =
+           "the trial step is multiplied by this until it decreases enough",
+       .minimum = 0,
+       .maximum = 1,
+       .minimum_open = true,
+       .maximum_open = true},
+      {.name = "max_inner_iterations",
+       .type = OptionType::kInt,
+       .default_value = std::to_string(default_max_inner_iterations),
+       .description = "steps per augmented-Lagrangian subproblem (the total "
+                      "is SolveSettings::max_iterations)",
+       .minimum = 1},
+      {.name = "initial_penalty",
+       .type = OptionType::kDouble,
+       .default_value = "10",
+       .description = "rho_0 of the augmented Lagrangian",
+       .minimum = 0,
+       .minimum_open = true},
+      {.name = "penalty_growth",
+       .type = OptionType::kDouble,
+       .default_value = "10",
+       .description = "rho is multiplied by this when the residual does not "
+                      "fall below eta_k (N&W Algorithm 17.4)",
+       .minimum = 1,
+       .minimum_open = true},
       {"max_penalty",
        OptionType::kDouble,
        "1e10",
@@ -287,24 +296,10 @@ Options Options::From(const trajbench::Options& o) {
   a.penalty_growth = o.GetDouble("penalty_growth");
   a.max_penalty = o.GetDouble("max_penalty");
   a.acceptable_tolerance = o.GetDouble("acceptable_tolerance");
-  if (a.max_inner_iterations < 1) {
-    throw OptionError("max_inner_iterations must be at least 1");
-  }
-  if (!(a.initial_penalty > 0)) {
-    throw OptionError("initial_penalty must be positive");
-  }
-  if (!(a.penalty_growth > 1)) {
-    throw OptionError("penalty_growth must be greater than 1");
-  }
+  // Each option's own interval is declared in Specs() and checked by the
+  // host; what relates two options is checked here.
   if (!(a.max_penalty >= a.initial_penalty)) {
     throw OptionError("max_penalty must be at least initial_penalty");
-  }
-  // The shared line search's options (a solver may narrow them further).
-  const double c1 = o.GetDouble("armijo_c1");
-  const double beta = o.GetDouble("backtracking_factor");
-  if (!(c1 > 0 && c1 < 1)) throw OptionError("armijo_c1 must be in (0, 1)");
-  if (!(beta > 0 && beta < 1)) {
-    throw OptionError("backtracking_factor must be in (0, 1)");
   }
   return a;
 }

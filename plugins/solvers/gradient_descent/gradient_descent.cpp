@@ -118,11 +118,12 @@ class GradientDescent final : public SolverBase {
     m.capabilities =
         kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
     m.options = al::Options::Specs(100000);
-    m.options.push_back({"initial_step",
-                         OptionType::kDouble,
-                         "1",
-                         "the first line search's trial step",
-                         {}});
+    m.options.push_back({.name = "initial_step",
+                         .type = OptionType::kDouble,
+                         .default_value = "1",
+                         .description = "the first line search's trial step",
+                         .minimum = 0,
+                         .minimum_open = true});
     m.options.push_back({"step_rule",
                          OptionType::kString,
                          "backtracking",
@@ -131,24 +132,18 @@ class GradientDescent final : public SolverBase {
                          "barzilai-borwein: BB trial steps with a "
                          "nonmonotone Armijo test (spectral gradient)",
                          {"backtracking", "barzilai-borwein"}});
-    m.options.push_back({"step_growth",
-                         OptionType::kDouble,
-                         "2",
-                         "each later search starts at this times the last "
-                         "accepted step (1: never grow)",
-                         {}});
+    m.options.push_back({.name = "step_growth",
+                         .type = OptionType::kDouble,
+                         .default_value = "2",
+                         .description = "each later search starts at this "
+                                        "times the last accepted step (1: "
+                                        "never grow)",
+                         .minimum = 1});
     return m;
   }
 
   explicit GradientDescent(const Options& options)
-      : options_(options), al_(al::Options::From(options)) {
-    if (!(options.GetDouble("initial_step") > 0)) {
-      throw OptionError("initial_step must be positive");
-    }
-    if (!(options.GetDouble("step_growth") >= 1)) {
-      throw OptionError("step_growth must be at least 1");
-    }
-  }
+      : options_(options), al_(al::Options::From(options)) {}
 
  protected:
   void DoSolve(Nlp& nlp, const SolveSettings& settings,

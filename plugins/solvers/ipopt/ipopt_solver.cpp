@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "trajbench/numbers.h"
 #include "trajbench/plugin.h"
 
 namespace trajbench {
@@ -277,28 +278,26 @@ std::string ValidateIpoptOption(const std::string& key,
   Ipopt::SmartPtr<const Ipopt::RegisteredOption> opt =
       app->RegOptions()->GetOption(key);
   if (!Ipopt::IsValid(opt)) return "unknown Ipopt option '" + key + "'";
-  const char* s = value.c_str();
-  char* end = nullptr;
   switch (opt->Type()) {
     case Ipopt::OT_Number: {
-      double v = std::strtod(s, &end);
-      if (value.empty() || *end != '\0') {
+      const std::optional<double> v = ParseReal(value);
+      if (!v) {
         return "malformed value '" + value + "' for Ipopt option '" + key +
                "': expected a number";
       }
-      if (!opt->IsValidNumberSetting(v)) {
+      if (!opt->IsValidNumberSetting(*v)) {
         return "value " + value + " out of range for Ipopt option '" + key +
                "'";
       }
       return "";
     }
     case Ipopt::OT_Integer: {
-      long v = std::strtol(s, &end, 10);
-      if (value.empty() || *end != '\0') {
+      const std::optional<int> v = ParseInt(value);
+      if (!v) {
         return "malformed value '" + value + "' for Ipopt option '" + key +
                "': expected an integer";
       }
-      if (!opt->IsValidIntegerSetting(static_cast<Index>(v))) {
+      if (!opt->IsValidIntegerSetting(*v)) {
         return "value " + value + " out of range for Ipopt option '" + key +
                "'";
       }
@@ -361,10 +360,9 @@ class IpoptSolver final : public SolverBase {
       auto opt = app->RegOptions()->GetOption(key);
       bool ok = false;
       if (opt->Type() == Ipopt::OT_Number) {
-        ok = app->Options()->SetNumericValue(
-            key, std::strtod(value.c_str(), nullptr));
+        ok = app->Options()->SetNumericValue(key, *ParseReal(value));
       } else if (opt->Type() == Ipopt::OT_Integer) {
-        ok = app->Options()->SetIntegerValue(key, std::atoi(value.c_str()));
+        ok = app->Options()->SetIntegerValue(key, *ParseInt(value));
       } else {
         ok = app->Options()->SetStringValue(key, value);
       }

@@ -174,32 +174,29 @@ class Newton final : public SolverBase {
     m.capabilities = kSupportsBounds | kSupportsPathConstraints |
                      kSupportsFreeFinalTime | kNeedsExactHessian;
     m.options = al::Options::Specs(200);
+    // Newton steps need c1 < 1/2 to accept the unit step near a minimizer
+    // (Nocedal and Wright, theorem 3.6).
+    for (OptionSpec& o : m.options) {
+      if (o.name == "armijo_c1") o.maximum = 0.5;
+    }
     m.options.push_back({"hessian",
                          OptionType::kString,
                          "exact",
                          "exact: the Lagrangian's Hessian plus rho J^T J; "
                          "gauss-newton: without the constraints' curvature",
                          {"exact", "gauss-newton"}});
-    m.options.push_back({"regularization_initial",
-                         OptionType::kDouble,
-                         "1e-4",
-                         "the first delta tried when H is not positive "
-                         "definite",
-                         {}});
+    m.options.push_back({.name = "regularization_initial",
+                         .type = OptionType::kDouble,
+                         .default_value = "1e-4",
+                         .description = "the first delta tried when H is not "
+                                        "positive definite",
+                         .minimum = 0,
+                         .minimum_open = true});
     return m;
   }
 
   explicit Newton(const Options& options)
-      : options_(options), al_(al::Options::From(options)) {
-    // Newton steps need c1 < 1/2 to accept the unit step near a minimizer
-    // (Nocedal and Wright, theorem 3.6); the shared checks are in From().
-    if (!(options.GetDouble("armijo_c1") < 0.5)) {
-      throw OptionError("armijo_c1 must be in (0, 0.5) for Newton steps");
-    }
-    if (!(options.GetDouble("regularization_initial") > 0)) {
-      throw OptionError("regularization_initial must be positive");
-    }
-  }
+      : options_(options), al_(al::Options::From(options)) {}
 
  protected:
   void DoSolve(Nlp& nlp, const SolveSettings& settings,

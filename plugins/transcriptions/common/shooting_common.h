@@ -17,11 +17,11 @@ inline std::vector<OptionSpec> ShootingOptions() {
   return {
       {"integrator", OptionType::kString, "rk4",
        "one-step method of the simulation", MethodNames()},
-      {"substeps",
-       OptionType::kInt,
-       "1",
-       "integrator steps per mesh interval",
-       {}},
+      {.name = "substeps",
+       .type = OptionType::kInt,
+       .default_value = "1",
+       .description = "integrator steps per mesh interval",
+       .minimum = 1},
       {"newton_tolerance",
        OptionType::kDouble,
        "1e-12",
@@ -44,9 +44,7 @@ struct ShootingConfig {
       : method(ParseMethod(o.GetString("integrator"))),
         substeps(o.GetInt("substeps")),
         newton_tolerance(o.GetDouble("newton_tolerance")),
-        newton_max_iterations(o.GetInt("newton_max_iterations")) {
-    if (substeps < 1) throw OptionError("substeps must be at least 1");
-  }
+        newton_max_iterations(o.GetInt("newton_max_iterations")) {}
 };
 
 // Appends one segment's steps (all but its end) to a trajectory whose

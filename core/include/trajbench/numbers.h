@@ -1,0 +1,31 @@
+// Numbers read from text: the one parser of the SDK and the host.
+//
+// Suite files, command lines, option values and the environment all read
+// numbers through these functions, so that "what is a number" has one
+// answer everywhere. The whole text must be the number: no surrounding
+// space, no trailing characters, decimal only for integers. An integer
+// outside the target type's range is refused, never wrapped or clamped.
+// NaN is refused; an infinity ("inf", or a literal beyond the double range)
+// is returned as such, for the caller to refuse where a finite value is
+// required. Thread-safe (no shared state; the C locale's decimal point).
+#ifndef TRAJBENCH_NUMBERS_H_
+#define TRAJBENCH_NUMBERS_H_
+
+#include <optional>
+#include <string_view>
+
+namespace trajbench {
+
+// A decimal integer within [LLONG_MIN, LLONG_MAX], optionally signed.
+std::optional<long long> ParseInteger(std::string_view text);
+
+// A decimal integer within the range of int.
+std::optional<int> ParseInt(std::string_view text);
+
+// A real number as strtod reads it (decimal or hexadecimal, exponent,
+// "inf"), NaN excluded.
+std::optional<double> ParseReal(std::string_view text);
+
+}  // namespace trajbench
+
+#endif  // TRAJBENCH_NUMBERS_H_
