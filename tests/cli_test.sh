@@ -98,7 +98,7 @@ keys = ["objective", "objective_true", "objective_gap", "defect_max", "dense_def
         "boundary_violation", "state_error", "control_error", "status", "native_status",
         "native_message", "feasible", "iterations", "setup_time", "init_time", "solve_time",
         "callback_time", "solver_time", "evaluations", "history", "options",
-        "solver_settings", "provenance"]
+        "solver_settings", "provenance", "final_time"]
 missing = [k for k in keys if k not in r]
 assert not missing, missing
 assert r["status"] == "solved", r["status"]
@@ -112,5 +112,23 @@ PY
 then
   failures=$((failures + 1))
 fi
+
+# The final time of a free-final-time run (minimum time to move d = 1 at
+# |u| <= 1: t_f = 2), and on request the solution's knots with their names.
+json=$("$bin" solve --problem double-integrator-mintime --transcription hermite-simpson \
+  --solver ipopt --intervals 20 --json --trajectory)
+if python3 - "$json" <<'PY'
+import json, sys
+r = json.loads(sys.argv[1])
+assert r["status"] == "solved", r["status"]
+assert abs(r["final_time"] - 2.0) < 1e-6, r["final_time"]
+t = r["trajectory"]
+assert t["state_names"] == ["x", "v"], t["state_names"]
+assert t["t"][0] == 0 and t["t"][-1] == r["final_time"], (t["t"][0], t["t"][-1])
+assert len(t["x"]) == t["nx"] * len(t["t"]) and len(t["u"]) == t["nu"] * len(t["t"])
+print("ok: --json carries t_f =", r["final_time"], "and --trajectory", len(t["t"]), "knots")
+PY
+then :; else failures=$((failures + 1)); fi
+expect 2 "--trajectory requires --json" -- "${solve[@]}" --trajectory
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

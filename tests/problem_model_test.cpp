@@ -111,5 +111,52 @@ TEST(ProblemModel, FiniteExtremesPassAndInfOrNanIsAnEvaluationError) {
   }
 }
 
+// ProblemInfo::Validate names every inconsistent bound pair by its
+// component, and a free final time's guess outside its bounds.
+ProblemInfo TwoStatesOneControl() {
+  ProblemInfo info;
+  info.state_names = {"x", "v"};
+  info.control_names = {"u"};
+  const double inf = std::numeric_limits<double>::infinity();
+  info.x_lower = {-inf, -2};
+  info.x_upper = {inf, 2};
+  info.u_lower = {-1};
+  info.u_upper = {1};
+  info.x0_lower = info.x0_upper = {0, 0};
+  info.xf_lower = {1, -inf};
+  info.xf_upper = {1, inf};
+  return info;
+}
+
+TEST(ProblemInfoValidate, NamesTheOffendingBoundPair) {
+  EXPECT_EQ(TwoStatesOneControl().Validate(), "");
+  ProblemInfo a = TwoStatesOneControl();
+  a.x_lower[1] = 3;
+  EXPECT_EQ(a.Validate(), "x_lower[1] = 3 exceeds x_upper[1] = 2 (state 'v')");
+  ProblemInfo b = TwoStatesOneControl();
+  b.u_upper[0] = std::nan("");
+  EXPECT_EQ(b.Validate(), "u_lower[0] or u_upper[0] (control 'u') is NaN");
+  ProblemInfo c = TwoStatesOneControl();
+  c.xf_lower[0] = 2;
+  EXPECT_EQ(c.Validate(),
+            "xf_lower[0] = 2 exceeds xf_upper[0] = 1 (state 'x')");
+  // Boundary bounds that miss the path bounds of their state.
+  ProblemInfo d = TwoStatesOneControl();
+  d.x0_lower[1] = d.x0_upper[1] = 5;
+  EXPECT_EQ(d.Validate(),
+            "the initial bounds [5, 5] of state 'v' lie outside its bounds "
+            "[-2, 2]");
+  ProblemInfo e = TwoStatesOneControl();
+  e.free_final_time = true;
+  e.final_time_min = 2;
+  e.final_time_max = 4;
+  e.final_time = 1;
+  EXPECT_EQ(e.Validate(),
+            "the final-time guess 1 lies outside [final_time_min, "
+            "final_time_max] = [2, 4]");
+  e.final_time = 3;
+  EXPECT_EQ(e.Validate(), "");
+}
+
 }  // namespace
 }  // namespace trajbench

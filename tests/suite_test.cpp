@@ -198,6 +198,17 @@ TEST(SuiteTest, OversizedIntegersAndNonFiniteRealsAreRefused) {
                    {"key 'gap'", "must be positive"});
   ExpectSuiteError(base + "limits: {threads: 0}\n", 4,
                    {"key 'threads'", "must be at least 1"});
+  // Signs: a tolerance must be positive, a grace or a limit not negative.
+  ExpectSuiteError(base + "tolerances: {optimality: -1e-8}\n", 4,
+                   {"key 'optimality'", "must be positive"});
+  ExpectSuiteError(base + "tolerances: {metric_feasibility: 0}\n", 4,
+                   {"key 'metric_feasibility'", "must be positive"});
+  ExpectSuiteError(base + "tolerances: {solver_time: -1}\n", 4,
+                   {"key 'solver_time'", "must be at least 0"});
+  ExpectSuiteError(base + "limits: {grace: -1}\n", 4,
+                   {"key 'grace'", "must be at least 0"});
+  ExpectSuiteError(base + "limits:\n  memory_mb: 100\n  time: 0\n", 6,
+                   {"key 'time'", "must be positive"});
 }
 
 // Two variants under one label would collide in every table: refused with

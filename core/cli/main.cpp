@@ -188,9 +188,15 @@ int main(int argc, char** argv) {
                    "Solver-side wall time limit in seconds (0: none)")
       ->default_val(spec.settings.max_wall_time)
       ->check(trajbench::cli::FiniteAtLeast(0, false));
-  solve->add_flag("--json", json,
-                  "Print one JSON object (on stdout; what plugins print goes "
-                  "to stderr)");
+  auto* json_flag =
+      solve->add_flag("--json", json,
+                      "Print one JSON object (on stdout; what plugins print "
+                      "goes to stderr)");
+  bool with_trajectory = false;
+  solve
+      ->add_flag("--trajectory", with_trajectory,
+                 "With --json: add the solution's knots (t, x, u and names)")
+      ->needs(json_flag);
   int threads = 1;
   solve
       ->add_option("--threads", threads,
@@ -277,7 +283,11 @@ int main(int argc, char** argv) {
     }
     auto result = trajbench::host::RunOne(registry, spec);
     if (json) {
-      const std::string text = trajbench::host::ToJson(result).dump(2) + "\n";
+      nlohmann::json out = trajbench::host::ToJson(result);
+      if (with_trajectory) {
+        out["trajectory"] = trajbench::host::TrajectoryJson(result);
+      }
+      const std::string text = out.dump(2) + "\n";
       if (write(json_fd, text.data(), text.size()) !=
           static_cast<ssize_t>(text.size())) {
         std::cerr << "trajbench: cannot write the JSON output\n";

@@ -20,9 +20,30 @@ enum class PluginKind : int32_t {
 };
 std::string_view PluginKindName(PluginKind kind);
 
-// Capability bits (PluginMeta::capabilities). A transcription or solver
-// declares what it supports; the host asks before running a cell and
-// records an unsupported one as skipped, with the reason.
+// Capability bits (PluginMeta::capabilities). Before it runs a cell the
+// host compares them with the problem and with each other
+// (host::CapabilityGap) and records a cell that cannot run as skipped, with
+// the reason. What each kind declares, and what the host checks:
+//
+//   bit                       declared by    checked against
+//   kSupportsFreeFinalTime    transcription  ProblemInfo::free_final_time
+//   kSupportsPathConstraints  transcription  ProblemInfo::num_path > 0
+//   kNeedsFixedInitialState   transcription  x0_lower == x0_upper, each state
+//   kProvidesHessian          transcription  a solver's kNeedsExactHessian
+//   kNeedsExactHessian        solver         the transcription's
+//                                            kProvidesHessian
+//   kSupportsBounds           transcription  informational (listed only)
+//   kNeedsDenseDerivatives    solver         informational; with it declare
+//                                            PluginMeta::max_variables, which
+//                                            the host checks against the
+//                                            NLP's size
+//
+// A solver sees an NLP, never the problem: the problem-level bits
+// (kSupportsFreeFinalTime, kSupportsPathConstraints, kSupportsBounds) mean
+// nothing for it and the host ignores them there; a solver declares only
+// kNeedsExactHessian and kNeedsDenseDerivatives (with max_variables), and
+// must accept variable bounds and general constraints rows as nlp.h
+// defines them. Problems and initializers declare no bits.
 enum Capability : uint64_t {
   kSupportsFreeFinalTime = 1u << 0,
   kSupportsPathConstraints = 1u << 1,

@@ -196,6 +196,8 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec) {
   try {
     auto problem = Registry::Create<Problem>(problem_rec, roles[0].overrides);
     const ProblemInfo& info = problem->info();
+    r.state_names = info.state_names;
+    r.control_names = info.control_names;
     if (info.has_reference) {
       r.reference = {{"objective", Num(info.reference.objective)},
                      {"kind", ReferenceKindName(info.reference.kind)},
@@ -385,6 +387,10 @@ nlohmann::json ToJson(const RunResult& r) {
   j["error"] = r.error;
   j["metric_error"] = m.error;
   j["objective"] = Num(r.objective);
+  // t_f of the solution, seconds: the result of a free final time.
+  j["final_time"] = r.trajectory.t.empty()
+                        ? nlohmann::json(nullptr)
+                        : nlohmann::json(Num(r.trajectory.t.back()));
   j["objective_true"] = Num(m.objective_true);
   j["objective_gap"] = Num(m.objective_gap);
   j["defect_max"] = Num(m.defect_max);
@@ -465,6 +471,18 @@ nlohmann::json ToJson(const RunResult& r) {
   j["load_average"] = Num(r.load_average);
   j["provenance"] = Provenance();
   return j;
+}
+
+nlohmann::json TrajectoryJson(const RunResult& r) {
+  const Trajectory& t = r.trajectory;
+  if (t.t.empty()) return nullptr;
+  return {{"nx", t.nx},
+          {"nu", t.nu},
+          {"t", t.t},
+          {"x", t.x},
+          {"u", t.u},
+          {"state_names", r.state_names},
+          {"control_names", r.control_names}};
 }
 
 std::string ToText(const RunResult& r) {

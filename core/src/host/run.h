@@ -90,6 +90,9 @@ struct RunResult {
   nlohmann::json linear_algebra;
   double load_average = NAN;
   Trajectory trajectory;  // The solution, with its interpolant.
+  // The problem's names of its states and controls, for the trajectory's
+  // readers (plots, solve --json --trajectory).
+  std::vector<std::string> state_names, control_names;
   // The initial guess: "ok", "failed" (the run ends) or "fallback" (it went
   // on from the problem's default guess); the initializer's reason; what the
   // initializer reported; and the harness's own metrics of the guess it
@@ -118,6 +121,10 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec);
 // Every metric of results/SCHEMA.md under its name, with the run's
 // parameters, options and provenance. NaN becomes null.
 nlohmann::json ToJson(const RunResult& result);
+
+// The solution's knots: {nx, nu, t, x, u, state_names, control_names}, x
+// and u row-major per knot; null if the run has no trajectory.
+nlohmann::json TrajectoryJson(const RunResult& result);
 // A readable block of the same.
 std::string ToText(const RunResult& result);
 

@@ -639,50 +639,43 @@ Suite LoadSuite(const std::string& path, const Registry& registry,
     proto.init_fallback =
         r.Bool(root["initializer_fallback"], "initializer_fallback");
   }
+  // A real of a map, at least (or above, when `strict`) `min`: a negative
+  // tolerance or grace would be taken silently and fail every cell later.
+  auto real = [&r](const YAML::Node& map, const char* key, double* into,
+                   double min, bool strict) {
+    if (!map[key]) return;
+    *into = r.Double(map[key], key);
+    if (strict ? !(*into > min) : !(*into >= min)) {
+      r.Fail(map[key].Mark(), key,
+             min == 0 && strict ? "must be positive"
+                                : fmt::format("must be at least {}", min));
+    }
+  };
   if (YAML::Node l = root["limits"]) {
     r.CheckKeys(l, "limits", {"time", "memory_mb", "grace", "threads"});
-    if (l["time"]) proto.time_limit = r.Double(l["time"], "time");
-    if (l["memory_mb"])
-      proto.memory_limit_mb = r.Double(l["memory_mb"], "memory_mb");
-    if (l["grace"]) proto.grace = r.Double(l["grace"], "grace");
+    real(l, "time", &proto.time_limit, 0, true);
+    real(l, "memory_mb", &proto.memory_limit_mb, 0, false);  // 0: none.
+    real(l, "grace", &proto.grace, 0, false);
     if (l["threads"]) proto.threads = r.Int(l["threads"], "threads", 1);
-    if (!(proto.time_limit > 0)) r.Fail(l.Mark(), "time", "must be positive");
   }
   if (YAML::Node t = root["tolerances"]) {
     r.CheckKeys(
         t, "tolerances",
         {"optimality", "feasibility", "max_iterations", "metric_feasibility",
          "continuity", "resimulation", "gap", "objective", "solver_time"});
-    if (t["optimality"]) {
-      proto.settings.optimality_tolerance =
-          r.Double(t["optimality"], "optimality");
-    }
-    if (t["feasibility"]) {
-      proto.settings.feasibility_tolerance =
-          r.Double(t["feasibility"], "feasibility");
-    }
+    real(t, "optimality", &proto.settings.optimality_tolerance, 0, true);
+    real(t, "feasibility", &proto.settings.feasibility_tolerance, 0, true);
     if (t["max_iterations"]) {
       proto.settings.max_iterations =
           r.Int(t["max_iterations"], "max_iterations", 1);
     }
-    if (t["solver_time"]) {
-      proto.settings.max_wall_time = r.Double(t["solver_time"], "solver_time");
-    }
-    if (t["metric_feasibility"]) {
-      proto.metric_feasibility_tolerance =
-          r.Double(t["metric_feasibility"], "metric_feasibility");
-    }
-    if (t["objective"]) {
-      proto.objective_tolerance = r.Double(t["objective"], "objective");
-    }
-    auto positive = [&](const char* key, double* into) {
-      if (!t[key]) return;
-      *into = r.Double(t[key], key);
-      if (!(*into > 0)) r.Fail(t[key].Mark(), key, "must be positive");
-    };
-    positive("continuity", &proto.continuity_tolerance);
-    positive("resimulation", &proto.resimulation_tolerance);
-    positive("gap", &proto.gap_tolerance);
+    real(t, "solver_time", &proto.settings.max_wall_time, 0,
+         false);  // 0: none.
+    real(t, "metric_feasibility", &proto.metric_feasibility_tolerance, 0, true);
+    real(t, "objective", &proto.objective_tolerance, 0, true);
+    real(t, "continuity", &proto.continuity_tolerance, 0, true);
+    real(t, "resimulation", &proto.resimulation_tolerance, 0, true);
+    real(t, "gap", &proto.gap_tolerance, 0, true);
   }
 
   // Exclusions: every field of an entry must match (globs).

@@ -100,10 +100,6 @@ void CatchAllocationCrashes() {
   for (int sig : {SIGSEGV, SIGBUS, SIGABRT}) sigaction(sig, &sa, nullptr);
 }
 
-nlohmann::json TrajectoryJson(const Trajectory& t) {
-  return {{"nx", t.nx}, {"nu", t.nu}, {"t", t.t}, {"x", t.x}, {"u", t.u}};
-}
-
 nlohmann::json Failure(const std::string& status, const std::string& message) {
   return {{"status", status}, {"native_message", message}, {"error", message}};
 }
@@ -234,17 +230,7 @@ int WorkerMain() {
     RunResult result = RunOne(registry, cell.ToRunSpec());
     out = ToJson(result);
     if (request.value("trajectory", false) && !result.trajectory.t.empty()) {
-      out["trajectory"] = TrajectoryJson(result.trajectory);
-      // Names for plots (RunResult does not keep the problem's info).
-      try {
-        auto problem = Registry::Create<Problem>(
-            registry.Require(PluginKind::kProblem, cell.problem.name),
-            cell.problem.options);
-        out["trajectory"]["state_names"] = problem->info().state_names;
-        out["trajectory"]["control_names"] = problem->info().control_names;
-      } catch (const std::exception&) {
-        // The run already created this problem; names are a nicety.
-      }
+      out["trajectory"] = TrajectoryJson(result);
     }
   } catch (const UsageError& e) {
     out = Failure("error", e.what());

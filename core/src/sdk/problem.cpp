@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <tuple>
 
 #include "trajbench/problem_model.h"
 #include "trajbench/transcription.h"
@@ -75,6 +77,14 @@ std::string ValidatePlanning(const PlanningView& v, const ProblemInfo& info) {
   if (!(v.margin >= 0)) return "planning.margin must be >= 0";
   return "";
 }
+
+// A bound in a message: six significant digits, "inf" for infinities.
+std::string G(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 }  // namespace
 
 std::string ProblemInfo::Validate() const {
@@ -99,12 +109,59 @@ std::string ProblemInfo::Validate() const {
     std::string e = check(*v, size, what);
     if (!e.empty()) return e;
   }
+  // Every bound pair, by name: a lower bound above its upper one (or a NaN)
+  // makes the NLP infeasible before any solver runs, and a message that
+  // names the component saves the author a search.
+  auto pair = [](const std::vector<double>& lo, const std::vector<double>& hi,
+                 size_t i, const char* lo_name, const char* hi_name,
+                 const std::string& what) -> std::string {
+    if (std::isnan(lo[i]) || std::isnan(hi[i])) {
+      return std::string(lo_name) + "[" + std::to_string(i) + "] or " +
+             hi_name + "[" + std::to_string(i) + "] (" + what + ") is NaN";
+    }
+    if (lo[i] > hi[i]) {
+      return std::string(lo_name) + "[" + std::to_string(i) +
+             "] = " + G(lo[i]) + " exceeds " + hi_name + "[" +
+             std::to_string(i) + "] = " + G(hi[i]) + " (" + what + ")";
+    }
+    return "";
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const std::string what = "state '" + state_names[i] + "'";
+    for (auto [lo, hi, lo_name, hi_name] :
+         {std::tuple{&x_lower, &x_upper, "x_lower", "x_upper"},
+          {&x0_lower, &x0_upper, "x0_lower", "x0_upper"},
+          {&xf_lower, &xf_upper, "xf_lower", "xf_upper"}}) {
+      std::string e = pair(*lo, *hi, i, lo_name, hi_name, what);
+      if (!e.empty()) return e;
+    }
+    // The boundary conditions must meet the path bounds at the end points.
+    for (auto [lo, hi, end] : {std::tuple{&x0_lower, &x0_upper, "initial"},
+                               {&xf_lower, &xf_upper, "final"}}) {
+      if ((*lo)[i] > x_upper[i] || (*hi)[i] < x_lower[i]) {
+        return std::string("the ") + end + " bounds [" + G((*lo)[i]) + ", " +
+               G((*hi)[i]) + "] of " + what + " lie outside its bounds [" +
+               G(x_lower[i]) + ", " + G(x_upper[i]) + "]";
+      }
+    }
+  }
+  for (size_t i = 0; i < m; ++i) {
+    std::string e = pair(u_lower, u_upper, i, "u_lower", "u_upper",
+                         "control '" + control_names[i] + "'");
+    if (!e.empty()) return e;
+  }
   if (!state_units.empty() && state_units.size() != n)
     return "state_units size";
   if (!control_units.empty() && control_units.size() != m)
     return "control_units size";
   if (free_final_time && !(final_time_min < final_time_max)) {
     return "free final time needs final_time_min < final_time_max";
+  }
+  if (free_final_time &&
+      !(final_time >= final_time_min && final_time <= final_time_max)) {
+    return "the final-time guess " + G(final_time) +
+           " lies outside [final_time_min, final_time_max] = [" +
+           G(final_time_min) + ", " + G(final_time_max) + "]";
   }
   if (!(final_time > initial_time))
     return "final_time must exceed initial_time";
