@@ -64,6 +64,31 @@ TEST(Loader, LoadsAPluginBuiltWithoutNdebug) {
   EXPECT_NE(solver, nullptr);
 }
 
+// A worker takes the build id its runner computed, as long as the file is
+// the one the runner saw (its stat signature); otherwise it hashes again.
+TEST(Loader, AKnownBuildIdIsTakenOnlyForTheSameFile) {
+  const std::string lib =
+      std::string(TRAJBENCH_DEBUG_PLUGIN_DIR) + "/test_versioned_debug.so";
+  const std::string digest = FileDigest(lib);
+  ASSERT_EQ(digest.size(), 16u);
+  const Registry::KnownBuild same{FileSignature(lib), "00000000deadbeef"};
+  Registry a;
+  a.LoadLibrary(lib, &same);
+  ASSERT_EQ(a.plugins().size(), 1u);
+  EXPECT_EQ(a.plugins()[0].build_id, "00000000deadbeef");
+  EXPECT_EQ(a.plugins()[0].file_signature, same.signature);
+  const Registry::KnownBuild stale{same.signature + "0", "00000000deadbeef"};
+  Registry b;
+  b.LoadLibrary(lib, &stale);
+  ASSERT_EQ(b.plugins().size(), 1u);
+  EXPECT_EQ(b.plugins()[0].build_id, digest);
+  // The block-wise digest is the digest of the bytes.
+  std::ifstream in(lib, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_EQ(digest, Fnv1aHex(bytes));
+}
+
 TEST(Loader, BuildTagsAreComparedWithoutTheirNdebugElement) {
   const std::string host =
       "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx202002";

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "host/isolate.h"
 
@@ -82,21 +84,47 @@ void RangeFromJson(const nlohmann::json& j, OptionSpec* o) {
 
 }  // namespace
 
-std::string Fnv1aHex(const std::string& data) {
-  uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : data) {
-    h ^= c;
+namespace {
+
+constexpr uint64_t kFnvOffset = 14695981039346656037ull;
+
+// 64-bit FNV-1a (Fowler, Noll and Vo), continued over `n` more bytes.
+uint64_t Fnv1a(uint64_t h, const unsigned char* p, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    h ^= p[i];
     h *= 1099511628211ull;
   }
-  return fmt::format("{:016x}", h);
+  return h;
+}
+
+}  // namespace
+
+std::string Fnv1aHex(const std::string& data) {
+  return fmt::format(
+      "{:016x}",
+      Fnv1a(kFnvOffset, reinterpret_cast<const unsigned char*>(data.data()),
+            data.size()));
 }
 
 std::string FileDigest(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return "";
-  std::string bytes((std::istreambuf_iterator<char>(in)),
-                    std::istreambuf_iterator<char>());
-  return Fnv1aHex(bytes);
+  // In blocks: no copy of the whole file, no per-byte stream calls.
+  uint64_t h = kFnvOffset;
+  std::vector<char> block(1 << 16);
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    h = Fnv1a(h, reinterpret_cast<const unsigned char*>(block.data()),
+              static_cast<size_t>(in.gcount()));
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::string FileSignature(const std::string& path) {
+  struct stat s {};
+  if (stat(path.c_str(), &s) != 0) return "";
+  return fmt::format("{}:{}:{}:{}.{:09}", s.st_dev, s.st_ino, s.st_size,
+                     s.st_mtim.tv_sec, s.st_mtim.tv_nsec);
 }
 
 std::string ExecutableDirectory() {
@@ -165,6 +193,7 @@ nlohmann::json PluginRecord::ToJson() const {
           {"accepts_extra_options", accepts_extra_options},
           {"path", path},
           {"build_id", build_id},
+          {"file_signature", file_signature},
           {"build_tag", build_tag}};
 }
 
@@ -174,6 +203,7 @@ nlohmann::json PluginRecord::Identity() const {
           {"backend_version", backend_version},
           {"path", path},
           {"build_id", build_id},
+          {"file_signature", file_signature},
           {"build_tag", build_tag}};
 }
 
@@ -210,18 +240,19 @@ PluginRecord PluginRecord::FromJson(const nlohmann::json& j) {
   r.accepts_extra_options = j.at("accepts_extra_options").get<bool>();
   r.path = j.at("path").get<std::string>();
   r.build_id = j.at("build_id").get<std::string>();
+  r.file_signature = j.at("file_signature").get<std::string>();
   r.build_tag = j.at("build_tag").get<std::string>();
   return r;
 }
 
-void Registry::LoadLibrary(const std::string& path) {
-  if (loading_ == Loading::kInProcess) return LoadInProcess(path);
+void Registry::LoadLibrary(const std::string& path, const KnownBuild* known) {
+  if (loading_ == Loading::kInProcess) return LoadInProcess(path, known);
   nlohmann::json described;
   try {
     described = RunIsolated(
         [&] {
           Registry local;
-          local.LoadInProcess(path);
+          local.LoadInProcess(path, known);
           nlohmann::json d = {{"plugins", nlohmann::json::array()},
                               {"failures", nlohmann::json::array()}};
           for (const PluginRecord& r : local.plugins_) {
@@ -265,7 +296,10 @@ const TrajbenchPluginEntryC& Registry::Entry(const PluginRecord& plugin,
   // Libraries loaded on first use, one registry per file, kept until exit.
   static std::map<std::string, Registry> loaded;
   auto [it, fresh] = loaded.try_emplace(plugin.path);
-  if (fresh) it->second.LoadInProcess(plugin.path);
+  if (fresh) {
+    const KnownBuild known{plugin.file_signature, plugin.build_id};
+    it->second.LoadInProcess(plugin.path, &known);
+  }
   const PluginRecord* here = it->second.Find(plugin.kind, plugin.name);
   if (here == nullptr || here->path != plugin.path) {
     std::string why = "it declares no such plugin";
@@ -284,7 +318,7 @@ const TrajbenchPluginEntryC& Registry::Entry(const PluginRecord& plugin,
   return *here->entry;
 }
 
-void Registry::LoadInProcess(const std::string& path) {
+void Registry::LoadInProcess(const std::string& path, const KnownBuild* known) {
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
@@ -333,12 +367,18 @@ void Registry::LoadInProcess(const std::string& path) {
     return;
   }
   // The build's identity: two builds of one plugin differ in their bytes
-  // even where they share a name and a version.
-  const std::string build_id = FileDigest(path);
+  // even where they share a name and a version. Hashing costs milliseconds
+  // per megabyte: a worker takes the runner's id of an unchanged file.
+  const std::string signature = FileSignature(path);
+  const std::string build_id =
+      known != nullptr && !signature.empty() && known->signature == signature
+          ? known->build_id
+          : FileDigest(path);
   for (uint32_t i = 0; i < d->num_entries; ++i) {
     const TrajbenchPluginEntryC& e = d->entries[i];
     PluginRecord r;
     r.build_id = build_id;
+    r.file_signature = signature;
     r.build_tag = tag;
     r.kind = static_cast<PluginKind>(e.kind);
     r.name = Str(e.name);

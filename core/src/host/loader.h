@@ -62,6 +62,8 @@ struct PluginRecord {
   std::string path;  // The library file.
   // 16 hex digits: FNV-1a of the library file's bytes (FileDigest).
   std::string build_id;
+  // FileSignature of the library when it was loaded.
+  std::string file_signature;
   // TRAJBENCH_BUILD_TAG as the library was built: equal to the host's but
   // perhaps for NDEBUG (see BuildTagsCompatible).
   std::string build_tag;
@@ -114,8 +116,16 @@ class Registry {
   // Loads every *.so in one directory, in name order. Returns false (and
   // records nothing) if it is not a directory.
   bool LoadDirectory(const std::string& dir);
-  // Loads one library; failures are recorded, never thrown.
-  void LoadLibrary(const std::string& path);
+  // A build id already computed for a library (by the runner's discovery),
+  // valid while the file's FileSignature is `signature`.
+  struct KnownBuild {
+    std::string signature;
+    std::string build_id;
+  };
+  // Loads one library; failures are recorded, never thrown. With `known`
+  // whose signature matches the file's, its build id is taken instead of
+  // hashing the file again (a worker, once per run).
+  void LoadLibrary(const std::string& path, const KnownBuild* known = nullptr);
 
   const std::vector<PluginRecord>& plugins() const { return plugins_; }
   const std::vector<LoadFailure>& failures() const { return failures_; }
@@ -155,7 +165,7 @@ class Registry {
                          const TrajbenchPluginEntryC& entry,
                          const OptionList& overrides);
   // Reads a library in this process.
-  void LoadInProcess(const std::string& path);
+  void LoadInProcess(const std::string& path, const KnownBuild* known);
   // Keeps a record unless another of its kind and name came first.
   void Add(PluginRecord record);
 
@@ -172,6 +182,9 @@ std::string ExecutableDirectory();
 std::string Fnv1aHex(const std::string& data);
 // Fnv1aHex of a file's bytes, or empty if it cannot be read.
 std::string FileDigest(const std::string& path);
+// What stat says of a file (device, inode, size, modification time in ns),
+// as text; empty if it cannot be read. A rebuilt library has another.
+std::string FileSignature(const std::string& path);
 
 }  // namespace trajbench::host
 

@@ -235,19 +235,13 @@ int RunSuite(const RunOptions& opt) {
             record(o);
             continue;
           }
-          std::vector<std::string> libs;
-          for (auto [kind, name] :
-               std::vector<std::pair<PluginKind, std::string>>{
-                   {PluginKind::kProblem, c.problem.name},
-                   {PluginKind::kTranscription, c.transcription.name},
-                   {PluginKind::kSolver, c.solver.name},
-                   {PluginKind::kInitializer, c.initializer.name}}) {
-            const std::string& path = registry.Require(kind, name).path;
-            if (std::find(libs.begin(), libs.end(), path) == libs.end()) {
-              libs.push_back(path);
-            }
-          }
-          pool.Start(c, libs);
+          pool.Start(c,
+                     {&registry.Require(PluginKind::kProblem, c.problem.name),
+                      &registry.Require(PluginKind::kTranscription,
+                                        c.transcription.name),
+                      &registry.Require(PluginKind::kSolver, c.solver.name),
+                      &registry.Require(PluginKind::kInitializer,
+                                        c.initializer.name)});
         }
         if (pool.empty()) continue;
         for (const Outcome& o : pool.Wait(1.0)) {

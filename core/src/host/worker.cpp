@@ -216,7 +216,9 @@ int WorkerMain() {
     PinLinearAlgebraThreads(cell.threads);
     Registry registry;
     for (const auto& lib : request.at("libraries")) {
-      registry.LoadLibrary(lib.get<std::string>());
+      const Registry::KnownBuild known{lib.at("signature").get<std::string>(),
+                                       lib.at("build_id").get<std::string>()};
+      registry.LoadLibrary(lib.at("path").get<std::string>(), &known);
     }
     bool no_room = false;
     for (const auto& f : registry.failures()) {
@@ -261,7 +263,18 @@ WorkerPool::WorkerPool(std::string executable, int jobs, bool store_trajectory)
 WorkerPool::~WorkerPool() { KillAll(); }
 
 void WorkerPool::Start(const Cell& cell,
-                       const std::vector<std::string>& libraries) {
+                       const std::vector<const PluginRecord*>& plugins) {
+  nlohmann::json libraries = nlohmann::json::array();
+  std::vector<std::string> paths;
+  for (const PluginRecord* p : plugins) {
+    if (std::find(paths.begin(), paths.end(), p->path) != paths.end()) {
+      continue;
+    }
+    paths.push_back(p->path);
+    libraries.push_back({{"path", p->path},
+                         {"signature", p->file_signature},
+                         {"build_id", p->build_id}});
+  }
   int in[2], out[2], err[2], res[2];
   if (pipe2(in, O_CLOEXEC) != 0 || pipe2(out, O_CLOEXEC) != 0 ||
       pipe2(err, O_CLOEXEC) != 0 || pipe2(res, O_CLOEXEC) != 0) {

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "host/loader.h"
 #include "host/suite.h"
 
 namespace trajbench::host {
@@ -62,8 +63,7 @@ inline constexpr size_t kStderrTail = 4000;
 // every worker's pipes and deadlines.
 class WorkerPool {
  public:
-  // `executable`: the trajbench binary; `libraries`: paths by plugin name
-  // (every library a cell may need).
+  // `executable`: the trajbench binary.
   WorkerPool(std::string executable, int jobs, bool store_trajectory);
   ~WorkerPool();  // Kills what still runs.
 
@@ -71,8 +71,9 @@ class WorkerPool {
   bool empty() const { return running_.empty(); }
   int running() const { return static_cast<int>(running_.size()); }
 
-  // Starts a worker for `cell` with these plugin libraries.
-  void Start(const Cell& cell, const std::vector<std::string>& libraries);
+  // Starts a worker for `cell` with the libraries of these plugins (each
+  // library once; their build ids as the runner's discovery found them).
+  void Start(const Cell& cell, const std::vector<const PluginRecord*>& plugins);
   // Waits up to `seconds` (returns early when a worker ends, or when
   // interrupted by a signal) and returns the cells that finished.
   std::vector<Outcome> Wait(double seconds);
