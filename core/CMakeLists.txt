@@ -33,6 +33,7 @@ add_library(trajbench_host STATIC
   src/host/loader.cpp
   src/host/metrics.cpp
   src/host/provenance.cpp
+  src/host/record.cpp
   src/host/report.cpp
   src/host/run.cpp
   src/host/runner.cpp

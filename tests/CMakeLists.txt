@@ -72,6 +72,7 @@ add_executable(trajbench_tests
   kkt_test.cpp
   stats_test.cpp
   verdict_test.cpp
+  record_test.cpp
   transcription_conformance_test.cpp
   free_final_time_test.cpp
   convergence_test.cpp

@@ -88,23 +88,23 @@ expect 2 "grid: knot times must be strictly increasing (at knot 2)" -- \
   "${solve[@]}" --grid 0,0.5,0.4,1
 expect 0 "Solve_Succeeded" -- "${solve[@]}" --option double-integrator.distance=2 --option ipopt.mu_strategy=adaptive
 
-# One JSON object with the metric names of results/SCHEMA.md.
+# One JSON object: exactly the run record's request and run fields
+# (`trajbench schema`), with the history and the provenance.
 json=$("$bin" "${solve[@]}" --json --option double-integrator.distance=2)
-if ! python3 - "$json" <<'PY'
+fields=$("$bin" schema)
+if ! python3 - "$json" "$fields" <<'PY'
 import json, sys
 r = json.loads(sys.argv[1])
-keys = ["objective", "objective_true", "objective_gap", "defect_max", "dense_defect_max",
-        "collocation_error", "resim_error", "bound_violation", "path_violation",
-        "boundary_violation", "state_error", "control_error", "status", "native_status",
-        "native_message", "feasible", "iterations", "setup_time", "init_time", "solve_time",
-        "callback_time", "solver_time", "evaluations", "history", "options",
-        "solver_settings", "provenance", "final_time"]
-missing = [k for k in keys if k not in r]
-assert not missing, missing
+rows = [[c.strip() for c in l.strip("|").split("|")] for l in sys.argv[2].splitlines()[2:]]
+want = {row[0] for row in rows if row[3] in ("spec", "run")}
+want |= {"history_columns", "history", "provenance"}
+assert len(want) > 90, len(want)
+assert set(r) == want, (sorted(want - set(r)), sorted(set(r) - want))
 assert r["status"] == "solved", r["status"]
 assert abs(r["objective"] - 48.0) < 1e-8, r["objective"]   # 12 d^2 / T^3, d = 2
-assert r["options"]["problem"]["distance"] == "2"
-assert r["options"]["problem"]["duration"] == "1"          # default, recorded
+assert r["resolved_options"]["problem"]["distance"] == "2"
+assert r["resolved_options"]["problem"]["duration"] == "1" # default, recorded
+assert r["eval_hessian"] > 0 and r["nlp_variables"] > 0
 assert r["solver_settings"]["tol"] == "1e-08"
 assert r["solver_settings"]["hessian_approximation"] == "exact"
 print("ok: --json has every metric, objective", r["objective"])

@@ -63,18 +63,33 @@ python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r['status']=
   grep -q '"feasible": true' "$tmp/solve.err" &&
   ok "solve --json is clean JSON, prints on stderr" || fail "solve --json: $(head -3 "$tmp/solve.json")"
 
-# results/SCHEMA.md documents exactly the store's columns and version.
-python3 - "$src/results/SCHEMA.md" "$tmp/faults.db" <<'PY' && ok "SCHEMA.md matches the store" || fail "SCHEMA.md and the store differ"
+# results/SCHEMA.md documents exactly the store's columns, their types and
+# the version; its runs table is the run record's (`trajbench schema`).
+"$bin" schema >"$tmp/fields.md"
+python3 - "$src/results/SCHEMA.md" "$tmp/faults.db" "$tmp/fields.md" <<'PY' && ok "SCHEMA.md matches the store and the record" || fail "SCHEMA.md and the store differ"
 import re, sqlite3, sys
 text = open(sys.argv[1]).read()
 con = sqlite3.connect(sys.argv[2])
+fields = open(sys.argv[3]).read()
+runs = text[text.index("## runs:"):]
+runs = runs[:runs.index("\n## ", 1)]
+if fields not in runs:
+    print("the runs section of SCHEMA.md does not hold `trajbench schema` verbatim")
+    sys.exit(1)
+sql = {"text": "TEXT", "JSON": "TEXT", "integer": "INTEGER", "bool": "INTEGER", "real": "REAL"}
+declared = {r[1]: r[2].split()[0] for r in con.execute("PRAGMA table_info(runs)")}
+for line in fields.splitlines()[2:]:
+    name, kind = [c.strip() for c in line.strip("|").split("|")][:2]
+    if declared.get(name) != sql[kind]:
+        print(f"runs.{name}: the record says {kind}, the store declares {declared.get(name)}")
+        sys.exit(1)
 for table, head in (("runs", "## runs:"), ("experiments", "## experiments:")):
     part = text[text.index(head):]
     part = part[:part.index("\n## ", 1)]
     documented = set()
     in_columns = False  # Inside the table headed "| column | meaning |".
     for line in part.splitlines():
-        if line.startswith("| column |"):
+        if line.startswith("| column |") or line.startswith("| field |"):
             in_columns = True
             continue
         if not line.startswith("|"):

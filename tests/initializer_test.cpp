@@ -236,13 +236,13 @@ TEST(Ompl, RunRecordsPlanningFiguresAndGuessMetrics) {
   spec.intervals = 30;
   spec.settings.max_iterations = 3;
   host::RunResult r = host::RunOne(BuildRegistry(), spec);
-  nlohmann::json j = host::ToJson(r);
-  const auto& init = j.at("initializer_run");
-  EXPECT_EQ(init.at("status"), "ok");
-  EXPECT_GE(init.at("report").at("planning_time_s").get<double>(), 0.0);
-  EXPECT_EQ(init.at("report").at("exact").get<double>(), 1.0);
-  EXPECT_EQ(init.at("report").at("seed").get<double>(), 0.0);
-  EXPECT_GT(init.at("guess").at("clearance_min").get<double>(), 0.0);
+  const host::RunRecord d = host::MakeRecord(r);
+  EXPECT_EQ(d.Text(host::Field::init_status), "ok");
+  const nlohmann::json& report = d[host::Field::init_report];
+  EXPECT_GE(report.at("planning_time_s").get<double>(), 0.0);
+  EXPECT_EQ(report.at("exact").get<double>(), 1.0);
+  EXPECT_EQ(report.at("seed").get<double>(), 0.0);
+  EXPECT_GT(d.Real(host::Field::guess_clearance_min), 0.0);
 }
 
 }  // namespace

@@ -37,11 +37,24 @@ TEST(Verdict, BeyondTheGapToleranceIsALocalOptimum) {
   EXPECT_EQ(Judge("solved", true, false, 0.12, 1e-3), Verdict::kUncertified);
 }
 
-TEST(Verdict, RecordedVerdictFallsBackOnTheStatus) {
-  EXPECT_EQ(RecordedVerdict({{"status", "solved"}, {"verdict", "infeasible"}}),
-            "infeasible");
-  EXPECT_EQ(RecordedVerdict({{"status", "timeout"}}), "failed");
-  EXPECT_EQ(RecordedVerdict({{"status", "skipped"}}), "skipped");
+// The worker's verdict is kept; a record the runner made (timeout, skip)
+// is judged from its status; success follows the verdict either way.
+TEST(Verdict, CompleteVerdictKeepsTheWorkersAndJudgesTheRunnersOwn) {
+  auto complete = [](const std::string& status, const std::string& verdict) {
+    RunRecord r;
+    r.Set(Field::status, status);
+    if (!verdict.empty()) r.Set(Field::verdict, verdict);
+    CompleteVerdict(&r);
+    return std::make_pair(r.Text(Field::verdict), r.Flag(Field::success));
+  };
+  EXPECT_EQ(complete("solved", "infeasible"),
+            std::make_pair(std::string("infeasible"), false));
+  EXPECT_EQ(complete("solved", "success"),
+            std::make_pair(std::string("success"), true));
+  EXPECT_EQ(complete("timeout", ""),
+            std::make_pair(std::string("failed"), false));
+  EXPECT_EQ(complete("skipped", ""),
+            std::make_pair(std::string("skipped"), false));
 }
 
 }  // namespace

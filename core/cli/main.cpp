@@ -4,6 +4,7 @@
 //   trajbench problems  every problem with dimensions, horizon, reference
 //   trajbench solve     one run, as a readable block or --json
 //   trajbench check     the conformance checks on every plugin of a library
+//   trajbench schema    the run record's fields (results/SCHEMA.md's table)
 //   trajbench run, merge, report   the harness (harness_cli.h)
 //
 // Exit codes: 0 success (for solve: the run completed, whatever its status);
@@ -305,6 +306,11 @@ int main(int argc, char** argv) {
                     "plugin.key=value for a plugin of the library "
                     "(repeatable)");
 
+  auto* schema = app.add_subcommand(
+      "schema",
+      "Print the run record's fields (name, type, unit, origin, meaning) as "
+      "the Markdown table of results/SCHEMA.md");
+
   trajbench::cli::HarnessCommands harness(app, plugin_dirs);
 
   trajbench::host::RunSpec conv;
@@ -345,6 +351,10 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (schema->parsed()) {
+    std::cout << trajbench::host::FieldTableMarkdown();
+    return 0;
+  }
   if (auto code = harness.Dispatch(argc, argv)) return *code;
   // The options onto the request's plugins, typed from here on. --param is
   // the problem-parameter spelling of --option: it must name the problem.
@@ -404,10 +414,7 @@ int main(int argc, char** argv) {
     }
     auto result = trajbench::host::RunOne(registry, spec);
     if (json) {
-      nlohmann::json out = trajbench::host::ToJson(result);
-      if (with_trajectory) {
-        out["trajectory"] = trajbench::host::TrajectoryJson(result);
-      }
+      nlohmann::json out = trajbench::host::ToJson(result, with_trajectory);
       const std::string text = out.dump(2) + "\n";
       if (write(json_fd, text.data(), text.size()) !=
           static_cast<ssize_t>(text.size())) {

@@ -77,6 +77,25 @@ RunSpec Cell::ToRunSpec() const {
   return spec;
 }
 
+void SetCellFields(const Cell& cell, RunRecord* record) {
+  SetSpecFields(cell.ToRunSpec(), record);
+  RunRecord& r = *record;
+  r.Set(Field::run_key, cell.key);
+  r.Set(Field::problem_label, cell.problem.label);
+  r.Set(Field::problem_set, cell.problem_set);
+  r.Set(Field::transcription_label, cell.transcription.label);
+  r.Set(Field::solver_label, cell.solver.label);
+  r.Set(Field::initializer_label, cell.initializer.label);
+  r.Set(Field::method, cell.Method());
+  r.Set(Field::seed, cell.seed);
+  r.Set(Field::repetition, cell.repetition);
+  r.Set(Field::time_limit, cell.time_limit);
+  r.Set(Field::memory_limit_mb, cell.memory_limit_mb);
+  r.Set(Field::objective_tolerance, cell.objective_tolerance);
+  r.Set(Field::threads, cell.threads);
+  r.Set(Field::build, cell.build);
+}
+
 nlohmann::json Cell::ToJson() const {
   return {{"key", key},
           {"problem_set", problem_set},

@@ -61,6 +61,10 @@ struct Cell {
   static Cell FromJson(const nlohmann::json& j);
 };
 
+// The cell's fields of its run record (FieldOrigin::kSpec and kCell): the
+// runner's, whatever its worker said.
+void SetCellFields(const Cell& cell, RunRecord* record);
+
 // The stable key of a cell: 16 hex digits of a 64-bit FNV-1a hash of the
 // canonical JSON of every parameter that can change the result or its
 // verdict (plugins with their versions and builds, the host's build,

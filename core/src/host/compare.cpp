@@ -41,29 +41,18 @@ struct Side {
   std::map<std::string, Cell> cells;  // By name.
 };
 
-double Number(const nlohmann::json& v) {
-  if (v.is_number()) return v.get<double>();
-  if (v.is_string() && v == "inf") return INFINITY;
-  return NAN;
-}
-
-std::string Text(const nlohmann::json& v) {
-  return v.is_string() ? v.get<std::string>() : "";
-}
-
-Rep FromRecord(const nlohmann::json& r) {
+Rep FromRecord(const RunRecord& r) {
   Rep rep;
-  rep.status = Text(r.value("status", nlohmann::json()));
-  rep.verdict = Text(r.value("verdict", nlohmann::json()));
-  rep.parts = Text(r.value("infeasible_parts", nlohmann::json()));
-  rep.build = Text(r.value("build", nlohmann::json()));
-  rep.feasible = Number(r.value("feasible", nlohmann::json())) == 1;
-  rep.objective = Number(r.value("objective", nlohmann::json()));
-  rep.objective_tolerance =
-      Number(r.value("objective_tolerance", nlohmann::json()));
-  rep.solve_time = Number(r.value("solve_time", nlohmann::json()));
-  rep.cpu_time = Number(r.value("solve_cpu_time", nlohmann::json()));
-  rep.iterations = Number(r.value("iterations", nlohmann::json()));
+  rep.status = r.Text(Field::status);
+  rep.verdict = r.Text(Field::verdict);
+  rep.parts = r.Text(Field::infeasible_parts);
+  rep.build = r.Text(Field::build);
+  rep.feasible = r.Flag(Field::feasible);
+  rep.objective = r.Real(Field::objective);
+  rep.objective_tolerance = r.Real(Field::objective_tolerance);
+  rep.solve_time = r.Real(Field::solve_time);
+  rep.cpu_time = r.Real(Field::solve_cpu_time);
+  rep.iterations = r.Real(Field::iterations);
   return rep;
 }
 
@@ -92,19 +81,25 @@ Side Read(const std::string& path) {
       std::smatch m;
       Cell& c = side.cells[base];
       if (std::regex_search(base, m, method)) c.method = m[1];
-      c.reps.push_back(FromRecord(cell));
+      try {
+        c.reps.push_back(FromRecord(RecordFromJson(cell)));
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(
+            fmt::format("'{}': cell '{}': {}", path, name, e.what()));
+      }
     }
     return side;
   }
   Store store(path, StoreMode::kReadOnly);
-  for (const nlohmann::json& r : ReadRuns(store)) {
-    const std::string knots = Text(r["knots"]);
+  for (const RunRecord& r : ReadRuns(store)) {
+    const std::string knots =
+        r[Field::knots].is_null() ? "" : r[Field::knots].dump();
     const std::string name =
-        fmt::format("{} N={}{} {} seed={}", Text(r["problem_label"]),
-                    Number(r["intervals"]), knots.empty() ? "" : " " + knots,
-                    Text(r["method"]), Number(r["seed"]));
+        fmt::format("{} N={}{} {} seed={}", r.Text(Field::problem_label),
+                    r.Real(Field::intervals), knots.empty() ? "" : " " + knots,
+                    r.Text(Field::method), r.Real(Field::seed));
     Cell& c = side.cells[name];
-    c.method = Text(r["method"]);
+    c.method = r.Text(Field::method);
     c.reps.push_back(FromRecord(r));
   }
   return side;

@@ -22,6 +22,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double Num(const nlohmann::json& v) {
   if (v.is_number()) return v.get<double>();
+  if (v.is_boolean()) return v.get<bool>() ? 1 : 0;
   if (v.is_string() && v == "inf") return kInf;
   if (v.is_string() && v == "-inf") return -kInf;
   return NAN;
@@ -38,13 +39,13 @@ std::string Sci(double v) {
 }
 
 // The verdict the run recorded (verdict.h): nothing here re-decides it.
-bool Success(const nlohmann::json& r) { return Num(r["success"]) == 1; }
+bool Success(const RunRecord& r) { return Num(r[Field::success]) == 1; }
 
 // The verdict with the failed parts of feasibility, for the tables.
-std::string VerdictLabel(const nlohmann::json& r) {
-  std::string v = Str(r["verdict"]);
-  if (v == "infeasible" && !Str(r["infeasible_parts"]).empty()) {
-    v += ": " + Str(r["infeasible_parts"]);
+std::string VerdictLabel(const RunRecord& r) {
+  std::string v = Str(r[Field::verdict]);
+  if (v == "infeasible" && !Str(r[Field::infeasible_parts]).empty()) {
+    v += ": " + Str(r[Field::infeasible_parts]);
   }
   return v;
 }
@@ -132,21 +133,22 @@ std::string Latex(const Table& t) {
 }
 
 // N, and the explicit knots when the grid is not uniform.
-std::string GridLabel(const nlohmann::json& r) {
-  const std::string knots = r.contains("knots") ? Str(r["knots"]) : "";
-  if (knots.empty()) return Str(r["intervals"]);
-  return Str(r["intervals"]) + " " + knots;
+std::string GridLabel(const RunRecord& r) {
+  const std::string knots = Str(r[Field::knots]);
+  if (knots.empty()) return Str(r[Field::intervals]);
+  return Str(r[Field::intervals]) + " " + knots;
 }
 
 // An instance of the profiles: repetitions of a cell are one instance (their
 // median), not several.
-std::string Instance(const nlohmann::json& r) {
-  return fmt::format("{}|{}|N={}|seed={}", Str(r["problem_label"]),
-                     Str(r["problem_params"]), GridLabel(r), Str(r["seed"]));
+std::string Instance(const RunRecord& r) {
+  return fmt::format("{}|{}|N={}|seed={}", Str(r[Field::problem_label]),
+                     Str(r[Field::problem_params]), GridLabel(r),
+                     Str(r[Field::seed]));
 }
 
 struct Data {
-  std::vector<nlohmann::json> runs;
+  std::vector<RunRecord> runs;
   std::vector<nlohmann::json> experiments;
   std::vector<std::string> problems;  // In order of first appearance.
   std::vector<std::string> methods;
@@ -154,30 +156,31 @@ struct Data {
   std::vector<nlohmann::json> summary;
 };
 
-std::vector<std::string> CellRow(const nlohmann::json& r, bool with_seed) {
-  double solve = Num(r["solve_time"]), cb = Num(r["callback_time"]);
-  std::string status = Str(r["status"]);
-  if (!Str(r["status_flag"]).empty()) status += " (!)";
+std::vector<std::string> CellRow(const RunRecord& r, bool with_seed) {
+  double solve = Num(r[Field::solve_time]), cb = Num(r[Field::callback_time]);
+  std::string status = Str(r[Field::status]);
+  if (!Str(r[Field::status_flag]).empty()) status += " (!)";
   std::vector<std::string> row = {
       GridLabel(r),
-      Str(r["method"]),
+      Str(r[Field::method]),
       status,
-      std::isnan(Num(r["objective"]))
+      std::isnan(Num(r[Field::objective]))
           ? "-"
-          : fmt::format("{:.8g}", Num(r["objective"])),
-      Sci(Num(r["objective_gap"])),
-      Sci(Num(r["defect_max"])),
-      Sci(Num(r["dense_defect_max"])),
-      Sci(Num(r["resim_error"])),
-      Sci(Num(r["continuity_gap"])),
-      Sci(Num(r["kkt_stationarity"])),
+          : fmt::format("{:.8g}", Num(r[Field::objective])),
+      Sci(Num(r[Field::objective_gap])),
+      Sci(Num(r[Field::defect_max])),
+      Sci(Num(r[Field::dense_defect_max])),
+      Sci(Num(r[Field::resim_error])),
+      Sci(Num(r[Field::continuity_gap])),
+      Sci(Num(r[Field::kkt_stationarity])),
       VerdictLabel(r),
-      r["iterations"].is_null() ? "-" : Str(r["iterations"]),
+      r[Field::iterations].is_null() ? "-" : Str(r[Field::iterations]),
       std::isnan(solve) ? "-" : fmt::format("{:.4f}", solve),
       solve > 0 && !std::isnan(cb) ? fmt::format("{:.1f}", 100 * cb / solve)
                                    : "-"};
   if (with_seed) {
-    row.insert(row.begin() + 1, Str(r["seed"]) + "/" + Str(r["repetition"]));
+    row.insert(row.begin() + 1,
+               Str(r[Field::seed]) + "/" + Str(r[Field::repetition]));
   }
   return row;
 }
@@ -192,11 +195,11 @@ Data Collect(const std::string& db) {
                         "state FROM experiments ORDER BY id");
   std::set<std::string> seen_p, seen_m;
   for (const auto& r : d.runs) {
-    if (seen_p.insert(Str(r["problem_label"])).second) {
-      d.problems.push_back(Str(r["problem_label"]));
+    if (seen_p.insert(Str(r[Field::problem_label])).second) {
+      d.problems.push_back(Str(r[Field::problem_label]));
     }
-    if (seen_m.insert(Str(r["method"])).second)
-      d.methods.push_back(Str(r["method"]));
+    if (seen_m.insert(Str(r[Field::method])).second)
+      d.methods.push_back(Str(r[Field::method]));
   }
   std::sort(d.methods.begin(), d.methods.end());
   // Per instance and method, the median over repetitions (a failed
@@ -204,12 +207,12 @@ Data Collect(const std::string& db) {
   std::map<std::string, std::map<std::string, std::vector<double>>> times,
       iterations;
   for (const auto& r : d.runs) {
-    if (Str(r["status"]) == "skipped") continue;
+    if (Str(r[Field::status]) == "skipped") continue;
     bool ok = Success(r);
-    times[Instance(r)][Str(r["method"])].push_back(ok ? Num(r["solve_time"])
-                                                      : kInf);
-    iterations[Instance(r)][Str(r["method"])].push_back(
-        ok ? std::max(1.0, Num(r["iterations"])) : kInf);
+    times[Instance(r)][Str(r[Field::method])].push_back(
+        ok ? Num(r[Field::solve_time]) : kInf);
+    iterations[Instance(r)][Str(r[Field::method])].push_back(
+        ok ? std::max(1.0, Num(r[Field::iterations])) : kInf);
   }
   auto medians = [](const auto& by_instance) {
     std::map<std::string, std::map<std::string, double>> m;
@@ -228,24 +231,25 @@ Data Collect(const std::string& db) {
     double log_sum = 0;
     std::vector<double> gaps;
     for (const auto& r : d.runs) {
-      if (Str(r["method"]) != m) continue;
-      if (Str(r["status"]) == "skipped") {
+      if (Str(r[Field::method]) != m) continue;
+      if (Str(r[Field::status]) == "skipped") {
         ++skipped;
         continue;
       }
       ++runs;
-      ++verdicts[Str(r["verdict"])];
-      if (Str(r["verdict"]) == "infeasible") {
-        std::stringstream list(Str(r["infeasible_parts"]));
+      ++verdicts[Str(r[Field::verdict])];
+      if (Str(r[Field::verdict]) == "infeasible") {
+        std::stringstream list(Str(r[Field::infeasible_parts]));
         std::string part;
         while (std::getline(list, part, ',')) ++parts[part];
       }
       bool success = Success(r);
       ok += success;
-      double t = success ? Num(r["solve_time"]) : Num(r["time_limit"]);
-      if (std::isnan(t)) t = Num(r["time_limit"]);
+      double t =
+          success ? Num(r[Field::solve_time]) : Num(r[Field::time_limit]);
+      if (std::isnan(t)) t = Num(r[Field::time_limit]);
       log_sum += std::log(t + kTimeShift);
-      double g = Num(r["objective_gap"]);
+      double g = Num(r[Field::objective_gap]);
       if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
     }
     double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
@@ -276,7 +280,8 @@ Data Collect(const std::string& db) {
 Table InitializerTable(const Data& d) {
   Table t;
   std::set<std::string> initializers;
-  for (const auto& r : d.runs) initializers.insert(Str(r["initializer_label"]));
+  for (const auto& r : d.runs)
+    initializers.insert(Str(r[Field::initializer_label]));
   if (initializers.size() < 2) return t;
   t.title =
       "Initial guesses (success: the run's verdict, see the summary; "
@@ -289,14 +294,14 @@ Table InitializerTable(const Data& d) {
               "median total [s]", "median init [s]",
               "init failures",    "guess clear [m]"};
   std::map<std::tuple<std::string, std::string, std::string>,
-           std::vector<const nlohmann::json*>>
+           std::vector<const RunRecord*>>
       groups;
   std::vector<std::tuple<std::string, std::string, std::string>> order;
   for (const auto& r : d.runs) {
-    if (Str(r["status"]) == "skipped") continue;
-    auto key =
-        std::make_tuple(Str(r["problem_label"]), Str(r["transcription_label"]),
-                        Str(r["initializer_label"]));
+    if (Str(r[Field::status]) == "skipped") continue;
+    auto key = std::make_tuple(Str(r[Field::problem_label]),
+                               Str(r[Field::transcription_label]),
+                               Str(r[Field::initializer_label]));
     if (!groups.count(key)) order.push_back(key);
     groups[key].push_back(&r);
   }
@@ -304,21 +309,22 @@ Table InitializerTable(const Data& d) {
     const auto& runs = groups[key];
     std::vector<double> objective, total, init, clearance;
     int successes = 0, failures = 0;
-    for (const nlohmann::json* r : runs) {
-      const double tt = Num((*r)["init_time"]) + Num((*r)["setup_time"]) +
-                        Num((*r)["solve_time"]);
+    for (const RunRecord* r : runs) {
+      const double tt = Num((*r)[Field::init_time]) +
+                        Num((*r)[Field::setup_time]) +
+                        Num((*r)[Field::solve_time]);
       if (!std::isnan(tt)) total.push_back(tt);
-      if (!std::isnan(Num((*r)["init_time"])))
-        init.push_back(Num((*r)["init_time"]));
-      if (!std::isnan(Num((*r)["guess_clearance_min"])))
-        clearance.push_back(Num((*r)["guess_clearance_min"]));
+      if (!std::isnan(Num((*r)[Field::init_time])))
+        init.push_back(Num((*r)[Field::init_time]));
+      if (!std::isnan(Num((*r)[Field::guess_clearance_min])))
+        clearance.push_back(Num((*r)[Field::guess_clearance_min]));
       // Only the initializer's own failures (a timeout or a crash has no
       // init_status, or "ok").
-      const std::string init = Str((*r)["init_status"]);
+      const std::string init = Str((*r)[Field::init_status]);
       if (init == "failed" || init == "fallback") ++failures;
       if (Success(*r)) {
         ++successes;
-        objective.push_back(Num((*r)["objective"]));
+        objective.push_back(Num((*r)[Field::objective]));
       }
     }
     auto med = [](const std::vector<double>& v, const char* f) {
@@ -341,11 +347,11 @@ Table InitializerTable(const Data& d) {
 // one repetition.
 Table RepetitionTable(const Data& d) {
   Table t;
-  std::map<std::string, std::vector<const nlohmann::json*>> groups;
+  std::map<std::string, std::vector<const RunRecord*>> groups;
   std::vector<std::string> order;
   for (const auto& r : d.runs) {
-    if (Str(r["status"]) == "skipped") continue;
-    const std::string key = Instance(r) + "|" + Str(r["method"]);
+    if (Str(r[Field::status]) == "skipped") continue;
+    const std::string key = Instance(r) + "|" + Str(r[Field::method]);
     if (!groups.count(key)) order.push_back(key);
     groups[key].push_back(&r);
   }
@@ -364,21 +370,21 @@ Table RepetitionTable(const Data& d) {
     std::vector<double> solve, cpu;
     std::set<double> its;
     int successes = 0;
-    for (const nlohmann::json* r : g) {
-      if (std::isfinite(Num((*r)["solve_time"])))
-        solve.push_back(Num((*r)["solve_time"]));
-      if (std::isfinite(Num((*r)["solve_cpu_time"])))
-        cpu.push_back(Num((*r)["solve_cpu_time"]));
-      if (!std::isnan(Num((*r)["iterations"])))
-        its.insert(Num((*r)["iterations"]));
+    for (const RunRecord* r : g) {
+      if (std::isfinite(Num((*r)[Field::solve_time])))
+        solve.push_back(Num((*r)[Field::solve_time]));
+      if (std::isfinite(Num((*r)[Field::solve_cpu_time])))
+        cpu.push_back(Num((*r)[Field::solve_cpu_time]));
+      if (!std::isnan(Num((*r)[Field::iterations])))
+        its.insert(Num((*r)[Field::iterations]));
       successes += Success(*r);
     }
     const Interval i = MedianInterval(solve);
-    const nlohmann::json& first = *g.front();
+    const RunRecord& first = *g.front();
     t.rows.push_back(
-        {Str(first["problem_label"]), GridLabel(first), Str(first["seed"]),
-         Str(first["method"]), std::to_string(g.size()),
-         std::to_string(successes),
+        {Str(first[Field::problem_label]), GridLabel(first),
+         Str(first[Field::seed]), Str(first[Field::method]),
+         std::to_string(g.size()), std::to_string(successes),
          solve.empty()       ? "-"
          : std::isnan(i.low) ? fmt::format("{:.4f}", Median(solve))
                              : fmt::format("{:.4f} [{:.4f}, {:.4f}]",
@@ -398,7 +404,7 @@ std::vector<Table> Tables(const Data& d) {
   std::vector<Table> tables;
   bool with_seed = false;
   for (const auto& r : d.runs) {
-    with_seed |= Num(r["seed"]) != 0 || Num(r["repetition"]) != 0;
+    with_seed |= Num(r[Field::seed]) != 0 || Num(r[Field::repetition]) != 0;
   }
   for (const std::string& p : d.problems) {
     Table t;
@@ -419,7 +425,8 @@ std::vector<Table> Tables(const Data& d) {
                 "eval share [%]"};
     if (with_seed) t.header.insert(t.header.begin() + 1, "seed/rep");
     for (const auto& r : d.runs) {
-      if (Str(r["problem_label"]) == p) t.rows.push_back(CellRow(r, with_seed));
+      if (Str(r[Field::problem_label]) == p)
+        t.rows.push_back(CellRow(r, with_seed));
     }
     tables.push_back(std::move(t));
   }
@@ -485,7 +492,7 @@ std::vector<Table> Tables(const Data& d) {
 std::string Preamble(const Data& d, const std::string& comment) {
   std::string s;
   bool concurrent = false;
-  for (const auto& r : d.runs) concurrent |= Num(r["concurrent"]) == 1;
+  for (const auto& r : d.runs) concurrent |= Num(r[Field::concurrent]) == 1;
   for (const auto& e : d.experiments) {
     s += fmt::format(
         "{}experiment {}: suite {} ({}), {}, {} on {}, git {}, "
@@ -576,8 +583,14 @@ std::string Report(const std::string& db, const std::string& format) {
         j["rho"][p.methods[i]] = p.rho[i];
       return j;
     };
+    nlohmann::json runs = nlohmann::json::array();
+    for (const RunRecord& r : d.runs) {
+      runs.push_back(
+          FieldsToJson(r, {FieldOrigin::kSpec, FieldOrigin::kCell,
+                           FieldOrigin::kRun, FieldOrigin::kProcess}));
+    }
     nlohmann::json j = {{"experiments", d.experiments},
-                        {"runs", d.runs},
+                        {"runs", runs},
                         {"summary", d.summary},
                         {"profiles",
                          {{"time", profile(d.time_profile)},
@@ -585,54 +598,58 @@ std::string Report(const std::string& db, const std::string& format) {
     return j.dump(2) + "\n";
   }
   if (format == "csv") {
-    std::vector<std::string> cols = {"run_key",
-                                     "problem_label",
-                                     "problem_params",
-                                     "intervals",
-                                     "method",
-                                     "transcription",
-                                     "solver",
-                                     "initializer",
-                                     "seed",
-                                     "repetition",
-                                     "status",
-                                     "verdict",
-                                     "success",
-                                     "infeasible_parts",
-                                     "certified",
-                                     "kkt_stationarity",
-                                     "native_message",
-                                     "objective",
-                                     "objective_true",
-                                     "objective_gap",
-                                     "defect_max",
-                                     "dense_defect_max",
-                                     "collocation_error",
-                                     "resim_error",
-                                     "continuity_gap",
-                                     "bound_violation_points",
-                                     "bound_violation",
-                                     "path_violation",
-                                     "boundary_violation",
-                                     "feasible",
-                                     "iterations",
-                                     "setup_time",
-                                     "solve_time",
-                                     "solve_cpu_time",
-                                     "callback_time",
-                                     "solver_time",
-                                     "wall_time",
-                                     "concurrent"};
+    const std::vector<Field> cols = {
+        Field::run_key,
+        Field::problem_label,
+        Field::problem_params,
+        Field::intervals,
+        Field::method,
+        Field::transcription,
+        Field::solver,
+        Field::initializer,
+        Field::seed,
+        Field::repetition,
+        Field::status,
+        Field::verdict,
+        Field::success,
+        Field::infeasible_parts,
+        Field::certified,
+        Field::kkt_stationarity,
+        Field::native_message,
+        Field::objective,
+        Field::objective_true,
+        Field::objective_gap,
+        Field::defect_max,
+        Field::dense_defect_max,
+        Field::collocation_error,
+        Field::resim_error,
+        Field::continuity_gap,
+        Field::bound_violation_points,
+        Field::bound_violation,
+        Field::path_violation,
+        Field::boundary_violation,
+        Field::feasible,
+        Field::iterations,
+        Field::setup_time,
+        Field::solve_time,
+        Field::solve_cpu_time,
+        Field::callback_time,
+        Field::solver_time,
+        Field::wall_time,
+        Field::concurrent,
+    };
     std::string s;
     for (size_t i = 0; i < cols.size(); ++i) {
       if (i) s += ",";
-      s += cols[i];
+      s += Spec(cols[i]).name;
     }
     s += "\n";
     for (const auto& r : d.runs) {
       for (size_t i = 0; i < cols.size(); ++i) {
         if (i) s += ",";
-        s += CsvField(Str(r[cols[i]]));
+        const nlohmann::json& v = r[cols[i]];
+        // Flags as 0 and 1, as the database holds them.
+        s += CsvField(v.is_boolean() ? (v.get<bool>() ? "1" : "0") : Str(v));
       }
       s += "\n";
     }

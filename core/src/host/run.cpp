@@ -362,118 +362,136 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec) {
   return r;
 }
 
-nlohmann::json ToJson(const RunResult& r) {
+void SetSpecFields(const RunSpec& spec, RunRecord* record) {
+  auto options = [](const OptionList& list) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [k, v] : list) j[k] = v;
+    return j;
+  };
+  RunRecord& d = *record;
+  d.Set(Field::problem, spec.problem.name);
+  d.Set(Field::problem_params, options(spec.problem.options));
+  d.Set(Field::transcription, spec.transcription.name);
+  d.Set(Field::transcription_options, options(spec.transcription.options));
+  d.Set(Field::solver, spec.solver.name);
+  d.Set(Field::solver_options, options(spec.solver.options));
+  d.Set(Field::initializer, spec.initializer.name);
+  d.Set(Field::initializer_options, options(spec.initializer.options));
+  if (spec.intervals > 0) d.Set(Field::intervals, spec.intervals);
+  d.Set(Field::knots, spec.knots.empty() ? nlohmann::json(nullptr)
+                                         : nlohmann::json(spec.knots));
+  const SolveSettings& s = spec.settings;
+  d.Set(Field::optimality_tolerance, s.optimality_tolerance);
+  d.Set(Field::feasibility_tolerance, s.feasibility_tolerance);
+  d.Set(Field::max_iterations, s.max_iterations);
+  d.Set(Field::solver_time_limit, s.max_wall_time);
+  const MetricOptions& m = spec.metric_options;
+  d.Set(Field::metric_feasibility_tolerance, m.feasibility_tolerance);
+  d.Set(Field::continuity_tolerance, m.continuity_tolerance);
+  d.Set(Field::resimulation_tolerance, m.resimulation_tolerance);
+  d.Set(Field::gap_tolerance, spec.gap_tolerance);
+  d.Set(Field::init_fallback, spec.init_fallback);
+}
+
+RunRecord MakeRecord(const RunResult& r) {
+  RunRecord d;
+  SetSpecFields(r.spec, &d);
   const Metrics& m = r.metrics;
-  nlohmann::json j;
-  j["problem"] = r.spec.problem.name;
-  j["transcription"] = r.spec.transcription.name;
-  j["solver"] = r.spec.solver.name;
-  j["initializer"] = r.spec.initializer.name;
-  j["intervals"] = r.intervals;
-  j["knots"] = r.spec.knots.empty() ? nlohmann::json("uniform")
-                                    : nlohmann::json(r.spec.knots);
-  j["status"] = SolveStatusName(r.status);
-  j["native_status"] = r.native_code;
-  j["native_message"] = r.native_message;
-  j["status_flag"] = r.status_flag;
-  j["verdict"] = VerdictName(r.verdict);
-  j["success"] = r.verdict == Verdict::kSuccess;
-  j["feasible"] = m.feasible;
-  j["infeasible_parts"] = fmt::format("{}", fmt::join(m.infeasible, ","));
-  j["certified"] = r.kkt.multipliers.empty() ? nlohmann::json(nullptr)
-                                             : nlohmann::json(r.certified);
-  j["kkt_primal"] = Num(r.kkt.primal);
-  j["kkt_stationarity"] = Num(r.kkt.stationarity);
-  j["kkt_complementarity"] = Num(r.kkt.complementarity);
-  j["kkt_multipliers"] = r.kkt.multipliers;
-  j["kkt_error"] = r.kkt.error;
-  j["reference"] = r.reference;
-  j["gap_tolerance"] = Num(r.spec.gap_tolerance);
-  j["error"] = r.error;
-  j["metric_error"] = m.error;
-  j["objective"] = Num(r.objective);
-  // t_f of the solution, seconds: the result of a free final time.
-  j["final_time"] = r.trajectory.t.empty()
-                        ? nlohmann::json(nullptr)
-                        : nlohmann::json(Num(r.trajectory.t.back()));
-  j["objective_true"] = Num(m.objective_true);
-  j["objective_gap"] = Num(m.objective_gap);
-  j["defect_max"] = Num(m.defect_max);
-  j["dense_defect_max"] = Num(m.dense_defect_max);
-  j["collocation_error"] = Num(m.collocation_error);
-  j["resim_error"] = Num(m.resim_error);
-  j["resim_final_error"] = Num(m.resim_final_error);
-  j["continuity_gap"] = Num(m.continuity_gap);
-  j["bound_violation_points"] = Num(m.bound_violation_points);
-  j["bound_violation"] = Num(m.bound_violation);
-  j["path_violation"] = Num(m.path_violation);
-  j["clearance_min"] = Num(m.clearance_min);
-  j["boundary_violation"] = Num(m.boundary_violation);
-  j["state_error"] = Num(m.state_error);
-  j["control_error"] = Num(m.control_error);
-  j["iterations"] = r.iterations;
-  j["setup_time"] = r.timing.setup;
-  j["init_time"] = r.timing.init;
-  j["solve_time"] = r.timing.solve;
-  j["solve_cpu_time"] = r.timing.solve_cpu;
-  j["callback_time"] = r.timing.callback;
-  j["solver_time"] = r.timing.solver;
-  j["evaluations"] = {{"f", r.evaluations.f},
-                      {"grad_f", r.evaluations.grad_f},
-                      {"g", r.evaluations.g},
-                      {"jacobian", r.evaluations.jac},
-                      {"hessian", r.evaluations.hess}};
-  j["nlp"] = {{"variables", r.nlp_dims.n},
-              {"constraints", r.nlp_dims.m},
-              {"jacobian_nonzeros", r.nlp_dims.nnz_jac},
-              {"hessian_nonzeros", r.nlp_dims.nnz_hess}};
-  j["settings"] = {
-      {"optimality_tolerance", r.spec.settings.optimality_tolerance},
-      {"feasibility_tolerance", r.spec.settings.feasibility_tolerance},
-      {"max_iterations", r.spec.settings.max_iterations},
-      {"max_wall_time", r.spec.settings.max_wall_time},
-      {"metric_feasibility_tolerance",
-       r.spec.metric_options.feasibility_tolerance},
-      {"continuity_tolerance", r.spec.metric_options.continuity_tolerance},
-      {"resimulation_tolerance", r.spec.metric_options.resimulation_tolerance},
-      {"certificate_slack", kCertificateSlack}};
-  j["options"] = r.options;
+  d.Set(Field::intervals, r.intervals);
+  d.Set(Field::certificate_slack, kCertificateSlack);
+  d.Set(Field::status, std::string(SolveStatusName(r.status)));
+  d.Set(Field::native_status, r.native_code);
+  d.Set(Field::native_message, r.native_message);
+  d.Set(Field::status_flag, r.status_flag);
+  d.Set(Field::verdict, std::string(VerdictName(r.verdict)));
+  d.Set(Field::success, r.verdict == Verdict::kSuccess);
+  d.Set(Field::error, r.error);
+  d.Set(Field::metric_error, m.error);
+  d.Set(Field::feasible, m.feasible);
+  d.Set(Field::infeasible_parts,
+        fmt::format("{}", fmt::join(m.infeasible, ",")));
+  // No residuals (no point, or the NLP failed there): certified is null.
+  if (!r.kkt.multipliers.empty()) d.Set(Field::certified, r.certified);
+  d.Set(Field::kkt_primal, r.kkt.primal);
+  d.Set(Field::kkt_stationarity, r.kkt.stationarity);
+  d.Set(Field::kkt_complementarity, r.kkt.complementarity);
+  d.Set(Field::kkt_multipliers, r.kkt.multipliers);
+  d.Set(Field::kkt_error, r.kkt.error);
+  d.Set(Field::objective, r.objective);
+  if (!r.trajectory.t.empty()) d.Set(Field::final_time, r.trajectory.t.back());
+  d.Set(Field::objective_true, m.objective_true);
+  d.Set(Field::objective_gap, m.objective_gap);
+  d.Set(Field::defect_max, m.defect_max);
+  d.Set(Field::dense_defect_max, m.dense_defect_max);
+  d.Set(Field::collocation_error, m.collocation_error);
+  d.Set(Field::resim_error, m.resim_error);
+  d.Set(Field::resim_final_error, m.resim_final_error);
+  d.Set(Field::continuity_gap, m.continuity_gap);
+  d.Set(Field::bound_violation_points, m.bound_violation_points);
+  d.Set(Field::bound_violation, m.bound_violation);
+  d.Set(Field::path_violation, m.path_violation);
+  d.Set(Field::clearance_min, m.clearance_min);
+  d.Set(Field::boundary_violation, m.boundary_violation);
+  d.Set(Field::state_error, m.state_error);
+  d.Set(Field::control_error, m.control_error);
+  if (r.reference.is_object()) {
+    d.Set(Field::reference_objective,
+          r.reference.value("objective", nlohmann::json()));
+    d.Set(Field::reference_kind, r.reference.value("kind", ""));
+    d.Set(Field::reference_source, r.reference.value("source", ""));
+    d.Set(Field::reference_tolerance,
+          r.reference.value("tolerance", nlohmann::json()));
+  }
+  d.Set(Field::init_status, r.init_status);
+  d.Set(Field::init_error, r.init_error);
+  const Metrics& g = r.guess_metrics;
+  d.Set(Field::guess_feasible, g.feasible);
+  d.Set(Field::guess_objective_true, g.objective_true);
+  d.Set(Field::guess_dense_defect_max, g.dense_defect_max);
+  d.Set(Field::guess_resim_error, g.resim_error);
+  d.Set(Field::guess_bound_violation, g.bound_violation);
+  d.Set(Field::guess_path_violation, g.path_violation);
+  d.Set(Field::guess_boundary_violation, g.boundary_violation);
+  d.Set(Field::guess_clearance_min, g.clearance_min);
+  d.Set(Field::guess_metric_error, g.error);
+  nlohmann::json report = nlohmann::json::object();
+  for (const auto& [k, v] : r.init_report.figures) {
+    report[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  }
+  for (const auto& [k, v] : r.init_report.notes) report[k] = v;
+  d.Set(Field::init_report, report);
+  d.Set(Field::iterations, r.iterations);
+  d.Set(Field::setup_time, r.timing.setup);
+  d.Set(Field::init_time, r.timing.init);
+  d.Set(Field::solve_time, r.timing.solve);
+  d.Set(Field::solve_cpu_time, r.timing.solve_cpu);
+  d.Set(Field::callback_time, r.timing.callback);
+  d.Set(Field::solver_time, r.timing.solver);
+  d.Set(Field::eval_f, r.evaluations.f);
+  d.Set(Field::eval_grad_f, r.evaluations.grad_f);
+  d.Set(Field::eval_g, r.evaluations.g);
+  d.Set(Field::eval_jacobian, r.evaluations.jac);
+  d.Set(Field::eval_hessian, r.evaluations.hess);
+  d.Set(Field::nlp_variables, r.nlp_dims.n);
+  d.Set(Field::nlp_constraints, r.nlp_dims.m);
+  d.Set(Field::nlp_jacobian_nonzeros, r.nlp_dims.nnz_jac);
+  d.Set(Field::nlp_hessian_nonzeros, r.nlp_dims.nnz_hess);
+  d.Set(Field::resolved_options, r.options);
   nlohmann::json solver_settings = nlohmann::json::object();
   for (const auto& [k, v] : r.solver_settings) solver_settings[k] = v;
-  j["solver_settings"] = solver_settings;
-  nlohmann::json history = nlohmann::json::array();
-  for (const IterationRecord& h : r.history) {
-    history.push_back({h.iteration, Num(h.objective),
-                       Num(h.primal_infeasibility), Num(h.dual_infeasibility),
-                       Num(h.mu), Num(h.primal_step), Num(h.dual_step)});
-  }
-  j["history_columns"] = {
-      "iteration",          "objective", "primal_infeasibility",
-      "dual_infeasibility", "mu",        "primal_step",
-      "dual_step"};
-  j["history"] = history;
-  nlohmann::json init = nlohmann::json::object();
-  init["status"] = r.init_status;
-  init["error"] = r.init_error;
-  init["fallback_enabled"] = r.spec.init_fallback;
-  nlohmann::json figures = nlohmann::json::object();
-  for (const auto& [k, v] : r.init_report.figures) figures[k] = Num(v);
-  for (const auto& [k, v] : r.init_report.notes) figures[k] = v;
-  init["report"] = figures;
-  const Metrics& gm = r.guess_metrics;
-  init["guess"] = {{"feasible", gm.feasible},
-                   {"objective_true", Num(gm.objective_true)},
-                   {"dense_defect_max", Num(gm.dense_defect_max)},
-                   {"resim_error", Num(gm.resim_error)},
-                   {"bound_violation", Num(gm.bound_violation)},
-                   {"path_violation", Num(gm.path_violation)},
-                   {"boundary_violation", Num(gm.boundary_violation)},
-                   {"clearance_min", Num(gm.clearance_min)},
-                   {"metric_error", gm.error}};
-  j["initializer_run"] = init;
-  j["plugins"] = r.plugins;
-  j["linear_algebra"] = r.linear_algebra;
-  j["load_average"] = Num(r.load_average);
+  d.Set(Field::solver_settings, solver_settings);
+  d.Set(Field::plugins, r.plugins);
+  d.Set(Field::linear_algebra, r.linear_algebra);
+  d.Set(Field::load_average, r.load_average);
+  d.history = r.history;
+  return d;
+}
+
+nlohmann::json ToJson(const RunResult& result, bool with_trajectory) {
+  RunRecord record = MakeRecord(result);
+  if (with_trajectory) record.trajectory = TrajectoryJson(result);
+  nlohmann::json j =
+      RecordToJson(record, {FieldOrigin::kSpec, FieldOrigin::kRun});
   j["provenance"] = Provenance();
   return j;
 }

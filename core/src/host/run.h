@@ -11,6 +11,7 @@
 
 #include "host/loader.h"
 #include "host/metrics.h"
+#include "host/record.h"
 #include "host/verdict.h"
 #include "trajbench/initializer.h"
 #include "trajbench/kkt.h"
@@ -143,9 +144,16 @@ void AddOption(const std::string& text, RunSpec* spec);
 // throws all come back as a status with a message.
 RunResult RunOne(const Registry& registry, const RunSpec& spec);
 
-// Every metric of results/SCHEMA.md under its name, with the run's
-// parameters, options and provenance. NaN becomes null.
-nlohmann::json ToJson(const RunResult& result);
+// The request's fields of the run record (FieldOrigin::kSpec).
+void SetSpecFields(const RunSpec& spec, RunRecord* record);
+// The run record of a result: its request's fields and its own
+// (FieldOrigin::kRun), with the iteration history; no trajectory.
+RunRecord MakeRecord(const RunResult& result);
+
+// `solve --json` and the worker's answer: RecordToJson of the record's spec
+// and run fields, the trajectory if asked for and present, and the
+// provenance.
+nlohmann::json ToJson(const RunResult& result, bool with_trajectory);
 
 // The solution's knots: {nx, nu, t, x, u, state_names, control_names}, x
 // and u row-major per knot; null if the run has no trajectory.

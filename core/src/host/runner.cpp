@@ -200,17 +200,18 @@ int RunSuite(const RunOptions& opt) {
         last_line = t;
       }
     };
-    auto record = [&](const Outcome& o) {
-      store.RecordRun(experiment, o, jobs);
+    auto record = [&](Outcome o) {
+      o.record.Set(Field::jobs, jobs);
+      o.record.Set(Field::concurrent, jobs > 1);
+      store.RecordRun(experiment, o.record);
       ++done;
-      std::string status = o.result.value("status", "error");
-      if (RecordedVerdict(o.result) == VerdictName(Verdict::kFailed)) {
+      if (o.record.Text(Field::verdict) == VerdictName(Verdict::kFailed)) {
         ++failures;
         if (!live) {
-          std::cerr << fmt::format("  {} {} N={} {}: {}\n", status,
-                                   o.cell.problem.label, o.cell.intervals,
-                                   o.cell.Method(),
-                                   o.result.value("native_message", ""));
+          std::cerr << fmt::format(
+              "  {} {} N={} {}: {}\n", o.record.Text(Field::status),
+              o.cell.problem.label, o.cell.intervals, o.cell.Method(),
+              o.record.Text(Field::native_message));
         }
       }
     };
@@ -231,8 +232,10 @@ int RunSuite(const RunOptions& opt) {
           if (!c.skip_reason.empty()) {
             Outcome o;
             o.cell = c;
-            o.result = {{"status", "skipped"},
-                        {"native_message", c.skip_reason}};
+            o.record.Set(Field::status, "skipped");
+            o.record.Set(Field::native_message, c.skip_reason);
+            SetCellFields(c, &o.record);
+            CompleteVerdict(&o.record);
             record(o);
             continue;
           }
@@ -250,7 +253,7 @@ int RunSuite(const RunOptions& opt) {
           // them, so a run that ended is a result even after the signal. But
           // one that a stop signal ended too (scancel signals every process
           // of the job) was stopped, not crashed: it is left for --resume.
-          if (g_stop && StoppedFromOutside(o.signal)) continue;
+          if (g_stop && StoppedFromOutside(o.Signal())) continue;
           record(o);
         }
         progress(false);

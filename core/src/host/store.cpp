@@ -27,7 +27,7 @@ namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -142,280 +142,20 @@ class Statement {
   sqlite3_stmt* s_ = nullptr;
 };
 
-// A figure from the worker's JSON: numbers stay numbers; "inf" strings
-// become infinities; anything else null.
-nlohmann::json Figure(const nlohmann::json& r, const char* key) {
-  auto it = r.find(key);
-  if (it == r.end() || it->is_null()) return nullptr;
-  if (it->is_string()) {
-    if (*it == "inf") return std::numeric_limits<double>::infinity();
-    if (*it == "-inf") return -std::numeric_limits<double>::infinity();
-    return nullptr;
-  }
-  return *it;
+// The SQL type of a field's column; the key is the first field.
+std::string ColumnType(const FieldSpec& f) {
+  std::string type = FieldSqlType(f.type);
+  if (f.field == Field::run_key) type += " PRIMARY KEY";
+  return type;
 }
 
-nlohmann::json Sub(const nlohmann::json& r, const char* a, const char* b) {
-  auto it = r.find(a);
-  if (it == r.end() || !it->is_object()) return nullptr;
-  return Figure(*it, b);
-}
-
-// The worker JSON's initializer_run object, or null.
-const nlohmann::json* InitRun(const Outcome& o) {
-  auto it = o.result.find("initializer_run");
-  return it == o.result.end() || !it->is_object() ? nullptr : &*it;
-}
-
-nlohmann::json OptionsJson(const OptionList& o) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const auto& [k, v] : o) j[k] = v;
-  return j.dump();
-}
-
-using Extract = std::function<nlohmann::json(const Outcome&, int jobs)>;
-
-struct ColumnDef {
-  RunColumn column;
-  Extract extract;
-};
-
-const std::vector<ColumnDef>& ColumnDefs() {
-  static const std::vector<ColumnDef> defs = [] {
-    std::vector<ColumnDef> d;
-    auto cell = [&](const char* name, const char* type,
-                    std::function<nlohmann::json(const Cell&)> f) {
-      d.push_back(
-          {{name, type}, [f](const Outcome& o, int) { return f(o.cell); }});
-    };
-    auto fig = [&](const char* name, const char* type) {
-      d.push_back({{name, type}, [name](const Outcome& o, int) {
-                     return Figure(o.result, name);
-                   }});
-    };
-    auto text = [&](const char* name) {
-      d.push_back(
-          {{name, "TEXT"}, [name](const Outcome& o, int) -> nlohmann::json {
-             auto it = o.result.find(name);
-             if (it == o.result.end() || !it->is_string()) return "";
-             return *it;
-           }});
-    };
-    d.push_back({{"run_key", "TEXT PRIMARY KEY"},
-                 [](const Outcome& o, int) { return o.cell.key; }});
-    d.push_back({{"experiment_id", "INTEGER"},
-                 [](const Outcome&, int) { return nullptr; }});  // Bound apart.
-    cell("problem", "TEXT", [](const Cell& c) { return c.problem.name; });
-    cell("problem_label", "TEXT",
-         [](const Cell& c) { return c.problem.label; });
-    cell("problem_set", "TEXT", [](const Cell& c) { return c.problem_set; });
-    cell("problem_params", "TEXT",
-         [](const Cell& c) { return OptionsJson(c.problem.options); });
-    cell("transcription", "TEXT",
-         [](const Cell& c) { return c.transcription.name; });
-    cell("transcription_label", "TEXT",
-         [](const Cell& c) { return c.transcription.label; });
-    cell("transcription_options", "TEXT",
-         [](const Cell& c) { return OptionsJson(c.transcription.options); });
-    cell("solver", "TEXT", [](const Cell& c) { return c.solver.name; });
-    cell("solver_label", "TEXT", [](const Cell& c) { return c.solver.label; });
-    cell("solver_options", "TEXT",
-         [](const Cell& c) { return OptionsJson(c.solver.options); });
-    cell("initializer", "TEXT",
-         [](const Cell& c) { return c.initializer.name; });
-    cell("initializer_label", "TEXT",
-         [](const Cell& c) { return c.initializer.label; });
-    cell("initializer_options", "TEXT",
-         [](const Cell& c) { return OptionsJson(c.initializer.options); });
-    cell("method", "TEXT", [](const Cell& c) { return c.Method(); });
-    cell("intervals", "INTEGER", [](const Cell& c) { return c.intervals; });
-    cell("knots", "TEXT", [](const Cell& c) {
-      return c.knots.empty() ? nlohmann::json(nullptr)
-                             : nlohmann::json(nlohmann::json(c.knots).dump());
-    });
-    cell("seed", "INTEGER", [](const Cell& c) { return c.seed; });
-    cell("repetition", "INTEGER", [](const Cell& c) { return c.repetition; });
-    cell("optimality_tolerance", "REAL",
-         [](const Cell& c) { return c.settings.optimality_tolerance; });
-    cell("feasibility_tolerance", "REAL",
-         [](const Cell& c) { return c.settings.feasibility_tolerance; });
-    cell("max_iterations", "INTEGER",
-         [](const Cell& c) { return c.settings.max_iterations; });
-    cell("solver_time_limit", "REAL",
-         [](const Cell& c) { return c.settings.max_wall_time; });
-    cell("metric_feasibility_tolerance", "REAL",
-         [](const Cell& c) { return c.metric_feasibility_tolerance; });
-    cell("time_limit", "REAL", [](const Cell& c) { return c.time_limit; });
-    cell("memory_limit_mb", "REAL",
-         [](const Cell& c) { return c.memory_limit_mb; });
-    cell("objective_tolerance", "REAL",
-         [](const Cell& c) { return c.objective_tolerance; });
-    cell("continuity_tolerance", "REAL",
-         [](const Cell& c) { return c.continuity_tolerance; });
-    cell("resimulation_tolerance", "REAL",
-         [](const Cell& c) { return c.resimulation_tolerance; });
-    cell("gap_tolerance", "REAL", [](const Cell& c) -> nlohmann::json {
-      if (std::isnan(c.gap_tolerance)) return nullptr;
-      return c.gap_tolerance;
-    });
-    text("status");
-    // The verdict (verdict.h) as the worker judged it; a result the runner
-    // made itself (timeout, crash, skip) is judged from its status alone.
-    auto verdict = [](const Outcome& o) { return RecordedVerdict(o.result); };
-    d.push_back({{"verdict", "TEXT"},
-                 [verdict](const Outcome& o, int) { return verdict(o); }});
-    d.push_back({{"success", "INTEGER"}, [verdict](const Outcome& o, int) {
-                   return verdict(o) == VerdictName(Verdict::kSuccess) ? 1 : 0;
-                 }});
-    fig("native_status", "INTEGER");
-    text("native_message");
-    text("status_flag");
-    text("error");
-    text("metric_error");
-    fig("feasible", "INTEGER");
-    text("infeasible_parts");
-    fig("certified", "INTEGER");
-    for (const char* m :
-         {"kkt_primal", "kkt_stationarity", "kkt_complementarity"}) {
-      fig(m, "REAL");
-    }
-    text("kkt_multipliers");
-    text("kkt_error");
-    for (const char* m :
-         {"objective", "final_time", "objective_true", "objective_gap",
-          "defect_max", "dense_defect_max", "collocation_error", "resim_error",
-          "resim_final_error", "continuity_gap", "bound_violation_points",
-          "bound_violation", "path_violation", "clearance_min",
-          "boundary_violation", "state_error", "control_error"}) {
-      fig(m, "REAL");
-    }
-    for (auto [col, key, type] :
-         std::vector<std::tuple<const char*, const char*, const char*>>{
-             {"reference_objective", "objective", "REAL"},
-             {"reference_kind", "kind", "TEXT"},
-             {"reference_source", "source", "TEXT"},
-             {"reference_tolerance", "tolerance", "REAL"}}) {
-      const bool is_text = std::string(type) == "TEXT";
-      d.push_back({{col, type},
-                   [key, is_text](const Outcome& o, int) -> nlohmann::json {
-                     if (!is_text) return Sub(o.result, "reference", key);
-                     auto it = o.result.find("reference");
-                     if (it == o.result.end() || !it->is_object())
-                       return nullptr;
-                     return it->value(key, "");
-                   }});
-    }
-    // The initial guess: its status, the harness's metrics of it, and the
-    // initializer's own report (JSON).
-    cell("init_fallback", "INTEGER",
-         [](const Cell& c) { return c.init_fallback ? 1 : 0; });
-    for (const char* k : {"status", "error"}) {
-      d.push_back(
-          {{k == std::string("status") ? "init_status" : "init_error", "TEXT"},
-           [k](const Outcome& o, int) -> nlohmann::json {
-             const nlohmann::json* run = InitRun(o);
-             if (run == nullptr) return nullptr;
-             return run->value(k, "");
-           }});
-    }
-    for (auto [col, k] : std::vector<std::pair<const char*, const char*>>{
-             {"guess_feasible", "feasible"},
-             {"guess_dense_defect_max", "dense_defect_max"},
-             {"guess_resim_error", "resim_error"},
-             {"guess_path_violation", "path_violation"},
-             {"guess_clearance_min", "clearance_min"}}) {
-      d.push_back({{col, k == std::string("feasible") ? "INTEGER" : "REAL"},
-                   [k](const Outcome& o, int) -> nlohmann::json {
-                     const nlohmann::json* run = InitRun(o);
-                     return run ? Sub(*run, "guess", k) : nullptr;
-                   }});
-    }
-    d.push_back(
-        {{"init_report", "TEXT"}, [](const Outcome& o, int) -> nlohmann::json {
-           const nlohmann::json* run = InitRun(o);
-           if (run == nullptr) return nullptr;
-           return run->value("report", nlohmann::json::object()).dump();
-         }});
-    fig("iterations", "INTEGER");
-    for (const char* m : {"setup_time", "init_time", "solve_time",
-                          "solve_cpu_time", "callback_time", "solver_time"}) {
-      fig(m, "REAL");
-    }
-    for (auto [col, key] : std::vector<std::pair<const char*, const char*>>{
-             {"eval_f", "f"},
-             {"eval_grad_f", "grad_f"},
-             {"eval_g", "g"},
-             {"eval_jacobian", "jacobian"},
-             {"eval_hessian", "hessian"}}) {
-      d.push_back({{col, "INTEGER"}, [key](const Outcome& o, int) {
-                     return Sub(o.result, "evaluations", key);
-                   }});
-    }
-    for (auto [col, key] : std::vector<std::pair<const char*, const char*>>{
-             {"nlp_variables", "variables"},
-             {"nlp_constraints", "constraints"},
-             {"nlp_jacobian_nonzeros", "jacobian_nonzeros"},
-             {"nlp_hessian_nonzeros", "hessian_nonzeros"}}) {
-      d.push_back({{col, "INTEGER"}, [key](const Outcome& o, int) {
-                     return Sub(o.result, "nlp", key);
-                   }});
-    }
-    for (const char* j :
-         {"options", "solver_settings", "plugins", "linear_algebra"}) {
-      d.push_back(
-          {{j == std::string("options") ? "resolved_options" : j, "TEXT"},
-           [j](const Outcome& o, int) -> nlohmann::json {
-             auto it = o.result.find(j);
-             if (it == o.result.end() || it->is_null()) return nullptr;
-             return it->dump();
-           }});
-    }
-    cell("threads", "INTEGER", [](const Cell& c) { return c.threads; });
-    cell("build", "TEXT", [](const Cell& c) { return c.build; });
-    fig("load_average", "REAL");
-    d.push_back({{"wall_time", "REAL"},
-                 [](const Outcome& o, int) { return o.wall_time; }});
-    d.push_back({{"cpu_time", "REAL"},
-                 [](const Outcome& o, int) { return o.cpu_time; }});
-    d.push_back(
-        {{"exit_code", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
-           if (o.exit_code < 0) return nullptr;
-           return o.exit_code;
-         }});
-    d.push_back(
-        {{"signal", "INTEGER"}, [](const Outcome& o, int) -> nlohmann::json {
-           if (o.signal == 0) return nullptr;
-           return o.signal;
-         }});
-    d.push_back({{"stderr_tail", "TEXT"},
-                 [](const Outcome& o, int) { return o.stderr_tail; }});
-    d.push_back({{"stdout_tail", "TEXT"},
-                 [](const Outcome& o, int) { return o.stdout_tail; }});
-    d.push_back(
-        {{"jobs", "INTEGER"}, [](const Outcome&, int jobs) { return jobs; }});
-    // Timings taken while other workers ran on the same machine.
-    d.push_back({{"concurrent", "INTEGER"},
-                 [](const Outcome&, int jobs) { return jobs > 1 ? 1 : 0; }});
-    d.push_back({{"host", "TEXT"}, [](const Outcome&, int) {
-                   return Provenance().value("host", "");
-                 }});
-    d.push_back(
-        {{"finished", "TEXT"}, [](const Outcome&, int) { return Now(); }});
-    return d;
-  }();
-  return defs;
+// A field's value as its column holds it: JSON compact as text.
+nlohmann::json ColumnValue(const FieldSpec& f, const nlohmann::json& v) {
+  if (f.type == FieldType::kJson && !v.is_null()) return v.dump();
+  return v;
 }
 
 }  // namespace
-
-const std::vector<RunColumn>& RunColumns() {
-  static const std::vector<RunColumn> cols = [] {
-    std::vector<RunColumn> c;
-    for (const auto& d : ColumnDefs()) c.push_back(d.column);
-    return c;
-  }();
-  return cols;
-}
 
 Store::Store(const std::string& path, StoreMode mode) : path_(path) {
   // SQLite would read these as an in-memory or URI database: nothing would
@@ -464,9 +204,9 @@ Store::Store(const std::string& path, StoreMode mode) : path_(path) {
       Exec("PRAGMA synchronous=NORMAL");
       Exec(kSchema);
       std::string cols;
-      for (const RunColumn& c : RunColumns()) {
-        cols +=
-            fmt::format("{}{} {}", cols.empty() ? "" : ", ", c.name, c.type);
+      for (const FieldSpec& f : RunFields()) {
+        cols += fmt::format("{}{} {}", cols.empty() ? "" : ", ", f.name,
+                            ColumnType(f));
       }
       Exec("CREATE TABLE IF NOT EXISTS runs (" + cols + ")");
     }
@@ -596,11 +336,30 @@ std::vector<nlohmann::json> Query(Store& store, const std::string& sql) {
   return rows;
 }
 
-std::vector<nlohmann::json> ReadRuns(Store& store, const std::string& where) {
-  return Query(store,
-               "SELECT * FROM runs" + (where.empty() ? "" : " WHERE " + where) +
-                   " ORDER BY problem, problem_label, intervals, method, "
-                   "seed, repetition, run_key");
+std::vector<RunRecord> ReadRuns(Store& store, const std::string& where) {
+  std::vector<RunRecord> runs;
+  for (const nlohmann::json& row :
+       Query(store, "SELECT * FROM runs" +
+                        (where.empty() ? "" : " WHERE " + where) +
+                        " ORDER BY problem, problem_label, intervals, method, "
+                        "seed, repetition, run_key")) {
+    RunRecord r;
+    for (const auto& [name, value] : row.items()) {
+      std::optional<Field> f = FindField(name);
+      if (!f) continue;
+      if (Spec(*f).type == FieldType::kJson && value.is_string()) {
+        nlohmann::json parsed =
+            nlohmann::json::parse(value.get<std::string>(), nullptr,
+                                  /*allow_exceptions=*/false);
+        // Text that is not JSON (written by hand) stays the text it is.
+        r.Set(*f, parsed.is_discarded() ? value : parsed);
+      } else {
+        r.Set(*f, value);
+      }
+    }
+    runs.push_back(std::move(r));
+  }
+  return runs;
 }
 
 int64_t Store::BeginExperiment(const ExperimentInfo& info) {
@@ -658,12 +417,16 @@ std::set<std::string> Store::RecordedKeys() {
   return keys;
 }
 
-void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
-  const auto& defs = ColumnDefs();
+void Store::RecordRun(int64_t experiment, RunRecord record) {
+  record.Set(Field::experiment_id, experiment);
+  record.Set(Field::host, Provenance().value("host", ""));
+  record.Set(Field::finished, Now());
+  const std::string key = record.Text(Field::run_key);
+  const std::vector<FieldSpec>& fields = RunFields();
   std::string names, marks;
-  for (const auto& d : defs) {
+  for (const FieldSpec& f : fields) {
     names += names.empty() ? "" : ", ";
-    names += std::string(d.column.name);
+    names += f.name;
     marks += marks.empty() ? "?" : ", ?";
   }
   Exec("BEGIN IMMEDIATE");
@@ -671,52 +434,55 @@ void Store::RecordRun(int64_t experiment, const Outcome& o, int jobs) {
     {
       Statement s(db_, "INSERT OR REPLACE INTO runs (" + names + ") VALUES (" +
                            marks + ")");
-      for (size_t i = 0; i < defs.size(); ++i) {
-        nlohmann::json v = std::string(defs[i].column.name) == "experiment_id"
-                               ? nlohmann::json(experiment)
-                               : defs[i].extract(o, jobs);
-        s.Bind(static_cast<int>(i + 1), v);
+      for (size_t i = 0; i < fields.size(); ++i) {
+        s.Bind(static_cast<int>(i + 1),
+               ColumnValue(fields[i], record[fields[i].field]));
       }
       s.Step(db_);
     }
     {
       Statement del(db_, "DELETE FROM iterations WHERE run_key = ?");
-      del.Bind(1, o.cell.key);
+      del.Bind(1, key);
       del.Step(db_);
       Statement del2(db_, "DELETE FROM trajectories WHERE run_key = ?");
-      del2.Bind(1, o.cell.key);
+      del2.Bind(1, key);
       del2.Step(db_);
     }
-    auto h = o.result.find("history");
-    if (h != o.result.end() && h->is_array()) {
+    {
       // `step` numbers the records in order: a solver's own iteration
       // counter may repeat (outer and inner loops, restarts).
       Statement s(db_,
                   "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
       int step = 0;
-      for (const auto& rec : *h) {
+      auto real = [](double v) {
+        return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v);
+      };
+      for (const IterationRecord& h : record.history) {
         sqlite3_reset(s.get());
-        s.Bind(1, o.cell.key);
+        s.Bind(1, key);
         s.Bind(2, step++);
-        for (size_t i = 0; i < 7 && i < rec.size(); ++i) {
-          s.Bind(static_cast<int>(i + 3),
-                 rec[i].is_number() ? rec[i] : nlohmann::json(nullptr));
-        }
+        s.Bind(3, h.iteration);
+        s.Bind(4, real(h.objective));
+        s.Bind(5, real(h.primal_infeasibility));
+        s.Bind(6, real(h.dual_infeasibility));
+        s.Bind(7, real(h.mu));
+        s.Bind(8, real(h.primal_step));
+        s.Bind(9, real(h.dual_step));
         s.Step(db_);
       }
     }
-    auto t = o.result.find("trajectory");
-    if (t != o.result.end() && t->is_object()) {
+    const nlohmann::json& t = record.trajectory;
+    if (t.is_object()) {
       Statement s(db_,
                   "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
-      s.Bind(1, o.cell.key);
-      s.Bind(2, t->value("nx", 0));
-      s.Bind(3, t->value("nu", 0));
-      s.Bind(4, (*t)["t"].dump());
-      s.Bind(5, (*t)["x"].dump());
-      s.Bind(6, (*t)["u"].dump());
-      s.Bind(7, t->value("state_names", nlohmann::json::array()).dump());
-      s.Bind(8, t->value("control_names", nlohmann::json::array()).dump());
+      s.Bind(1, key);
+      s.Bind(2, t.value("nx", 0));
+      s.Bind(3, t.value("nu", 0));
+      s.Bind(4, t.value("t", nlohmann::json::array()).dump());
+      s.Bind(5, t.value("x", nlohmann::json::array()).dump());
+      s.Bind(6, t.value("u", nlohmann::json::array()).dump());
+      s.Bind(7, t.value("state_names", nlohmann::json::array()).dump());
+      s.Bind(8, t.value("control_names", nlohmann::json::array()).dump());
       s.Step(db_);
     }
     Exec("COMMIT");
@@ -738,10 +504,10 @@ int64_t Store::Merge(const std::string& other) {
   attach.Step(db_);
   try {
     std::string same;
-    for (const RunColumn& c : RunColumns()) {
-      if (std::string(c.name) == "experiment_id") continue;
-      same += fmt::format("{}o.{} IS i.{}", same.empty() ? "" : " AND ", c.name,
-                          c.name);
+    for (const FieldSpec& f : RunFields()) {
+      if (f.field == Field::experiment_id) continue;
+      same += fmt::format("{}o.{} IS i.{}", same.empty() ? "" : " AND ", f.name,
+                          f.name);
     }
     auto conflicts =
         Query(*this,
@@ -789,16 +555,14 @@ int64_t Store::Merge(const std::string& other) {
                       "{0} FROM src.experiments",
                       ecols, offset));
       std::string rcols;
-      for (const RunColumn& c : RunColumns()) {
-        rcols += rcols.empty() ? "" : ", ";
-        rcols += std::string(c.name);
-      }
       std::string sel;
-      for (const RunColumn& c : RunColumns()) {
+      for (const FieldSpec& f : RunFields()) {
+        rcols += rcols.empty() ? "" : ", ";
+        rcols += f.name;
         sel += sel.empty() ? "" : ", ";
-        sel += (std::string(c.name) == "experiment_id"
-                    ? fmt::format("experiment_id + {}", offset)
-                    : std::string(c.name));
+        sel += f.field == Field::experiment_id
+                   ? fmt::format("experiment_id + {}", offset)
+                   : std::string(f.name);
       }
       Exec(
           fmt::format("INSERT OR IGNORE INTO main.runs ({}) SELECT {} FROM "

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "host/loader.h"
+#include "host/record.h"
 #include "host/suite.h"
 #include "host/worker.h"
 
@@ -33,13 +34,6 @@ struct ExperimentInfo {
   std::string command;     // The command line.
   nlohmann::json plugins;  // [{kind, name, version, backend_version, path}].
 };
-
-// One column of the runs table.
-struct RunColumn {
-  const char* name;
-  const char* type;  // SQLite type: TEXT, INTEGER, REAL.
-};
-const std::vector<RunColumn>& RunColumns();
 
 enum class StoreMode {
   // Creates the database and its schema if needed (run, merge's output).
@@ -70,9 +64,11 @@ class Store {
   // Keys of every recorded run, but for workers that a stop signal ended
   // (crashed by SIGHUP, SIGINT or SIGTERM): --resume runs those again.
   std::set<std::string> RecordedKeys();
-  // Writes the run, its iteration history and its trajectory (if the
-  // result has one) in one transaction; replaces an earlier row of the key.
-  void RecordRun(int64_t experiment, const Outcome& outcome, int jobs);
+  // Writes the record (its fields as the runs table's columns, with
+  // experiment_id, host and finished set here), its iteration history and
+  // its trajectory (if it has one) in one transaction; replaces an earlier
+  // row of its run_key.
+  void RecordRun(int64_t experiment, RunRecord record);
 
   // Copies every experiment and run of another database into this one.
   // A run key present in both is an error unless the rows are identical
@@ -123,9 +119,9 @@ class WriterLock {
   off_t pid_bytes_ = 0;
 };
 
-// The runs table as rows of column name -> value (null, number or text).
-std::vector<nlohmann::json> ReadRuns(Store& store,
-                                     const std::string& where = "");
+// The runs table as records (JSON columns parsed back), in the order of
+// problem, label, N, method, seed and repetition.
+std::vector<RunRecord> ReadRuns(Store& store, const std::string& where = "");
 std::vector<nlohmann::json> Query(Store& store, const std::string& sql);
 
 }  // namespace trajbench::host

@@ -37,13 +37,17 @@ Verdict JudgeRun(const VerdictInputs& in) {
   return Verdict::kSuccess;
 }
 
-std::string RecordedVerdict(const nlohmann::json& result) {
-  auto it = result.find("verdict");
-  if (it != result.end() && it->is_string()) return *it;
-  const std::string status = result.value("status", "");
+void CompleteVerdict(RunRecord* record) {
+  if (!record->Text(Field::verdict).empty()) {
+    record->Set(Field::success,
+                record->Text(Field::verdict) == VerdictName(Verdict::kSuccess));
+    return;
+  }
   VerdictInputs in;
-  in.status = status;
-  return std::string(VerdictName(JudgeRun(in)));
+  in.status = record->Text(Field::status);
+  const Verdict v = JudgeRun(in);
+  record->Set(Field::verdict, std::string(VerdictName(v)));
+  record->Set(Field::success, v == Verdict::kSuccess);
 }
 
 }  // namespace trajbench::host

@@ -10,6 +10,8 @@
 #include <string>
 #include <string_view>
 
+#include "host/record.h"
+
 namespace trajbench::host {
 
 enum class Verdict {
@@ -57,10 +59,10 @@ struct VerdictInputs {
 
 Verdict JudgeRun(const VerdictInputs& in);
 
-// The verdict of a worker's result JSON: the one the worker judged, or, for
-// a result the runner made itself (timeout, crash, skip), the verdict of
-// its status alone.
-std::string RecordedVerdict(const nlohmann::json& result);
+// Completes a record's verdict and success: keeps the verdict the worker
+// judged, and judges a record the runner made itself (timeout, crash, skip)
+// from its status alone.
+void CompleteVerdict(RunRecord* record);
 
 }  // namespace trajbench::host
 

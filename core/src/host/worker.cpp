@@ -23,6 +23,7 @@
 #include <sstream>
 
 #include "host/provenance.h"
+#include "host/verdict.h"
 
 namespace trajbench::host {
 namespace {
@@ -101,7 +102,7 @@ void CatchAllocationCrashes() {
 }
 
 nlohmann::json Failure(const std::string& status, const std::string& message) {
-  return {{"status", status}, {"native_message", message}, {"error", message}};
+  return RecordToJson(FailureRecord(status, message), {FieldOrigin::kRun});
 }
 
 std::string Tail(const std::string& s) {
@@ -230,10 +231,7 @@ int WorkerMain() {
     }
     if (no_room) OutOfMemory();
     RunResult result = RunOne(registry, cell.ToRunSpec());
-    out = ToJson(result);
-    if (request.value("trajectory", false) && !result.trajectory.t.empty()) {
-      out["trajectory"] = TrajectoryJson(result);
-    }
+    out = ToJson(result, request.value("trajectory", false));
   } catch (const UsageError& e) {
     out = Failure("error", e.what());
   } catch (const std::bad_alloc&) {
@@ -439,67 +437,76 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
   return done;
 }
 
+int Outcome::Signal() const {
+  const nlohmann::json& s = record[Field::signal];
+  return s.is_number_integer() ? s.get<int>() : 0;
+}
+
 Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage) {
   Outcome o;
   o.cell = c.cell;
-  o.wall_time = std::chrono::duration<double>(Clock::now() - c.start).count();
+  o.record = Account(c, status);
+  SetCellFields(c.cell, &o.record);
+  RunRecord& r = o.record;
+  r.Set(Field::wall_time,
+        std::chrono::duration<double>(Clock::now() - c.start).count());
   auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
-  o.cpu_time = seconds(usage.ru_utime) + seconds(usage.ru_stime);
-  o.stderr_tail = Tail(c.err);
-  o.stdout_tail = Tail(c.out);
-  if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) o.signal = WTERMSIG(status);
+  r.Set(Field::cpu_time, seconds(usage.ru_utime) + seconds(usage.ru_stime));
+  r.Set(Field::stderr_tail, Tail(c.err));
+  r.Set(Field::stdout_tail, Tail(c.out));
+  if (WIFEXITED(status)) r.Set(Field::exit_code, WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) r.Set(Field::signal, WTERMSIG(status));
+  CompleteVerdict(&r);
+  return o;
+}
 
+RunRecord WorkerPool::Account(const Child& c, int status) {
+  const int exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const int signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
   if (c.terminated) {
-    o.result = Failure(
+    return FailureRecord(
         "timeout",
         fmt::format(
             "killed at the wall-time limit of {:g} s (SIGTERM{})",
             c.cell.time_limit,
             c.killed ? fmt::format(", then SIGKILL after {:g} s", c.cell.grace)
                      : ""));
-    return o;
   }
-  if (o.exit_code == kExitOutOfMemory) {
-    o.result = Failure(
+  if (exit_code == kExitOutOfMemory) {
+    return FailureRecord(
         "out_of_memory",
         fmt::format("allocation failed under the memory limit of {:g} MB",
                     c.cell.memory_limit_mb));
-    return o;
   }
-  if (o.signal != 0) {
-    o.result = Failure("crashed", fmt::format("killed by signal {} ({})",
-                                              o.signal, strsignal(o.signal)));
-    return o;
+  if (signal != 0) {
+    return FailureRecord("crashed", fmt::format("killed by signal {} ({})",
+                                                signal, strsignal(signal)));
   }
-  if (o.exit_code == 0 && c.res.empty()) {
-    o.result = Failure(
+  if (exit_code == 0 && c.res.empty()) {
+    return FailureRecord(
         "error",
         "the worker exited with code 0 without writing its result (a plugin "
         "that calls exit?)");
-    return o;
   }
-  if (o.exit_code == 0) {
+  if (exit_code == 0) {
     try {
-      o.result = nlohmann::json::parse(c.res);
-      std::string msg =
-          o.result.value("error", "") + o.result.value("native_message", "");
+      RunRecord r = RecordFromJson(nlohmann::json::parse(c.res));
       // A plugin that caught std::bad_alloc itself and reported it.
-      if (o.result.value("status", "") == "error" &&
+      const std::string msg =
+          r.Text(Field::error) + r.Text(Field::native_message);
+      if (r.Text(Field::status) == "error" &&
           msg.find("bad_alloc") != std::string::npos) {
-        o.result["status"] = "out_of_memory";
+        r.Set(Field::status, "out_of_memory");
       }
-      return o;
+      return r;
     } catch (const std::exception& e) {
-      o.result = Failure("error",
-                         std::string("unreadable worker output: ") + e.what());
-      return o;
+      return FailureRecord(
+          "error", std::string("unreadable worker output: ") + e.what());
     }
   }
-  o.result = Failure(
-      "error", fmt::format("the worker exited with code {}{}", o.exit_code,
-                           o.exit_code == 127 ? " (cannot execute)" : ""));
-  return o;
+  return FailureRecord(
+      "error", fmt::format("the worker exited with code {}{}", exit_code,
+                           exit_code == 127 ? " (cannot execute)" : ""));
 }
 
 void WorkerPool::KillAll() {

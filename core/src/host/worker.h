@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "host/loader.h"
+#include "host/record.h"
 #include "host/suite.h"
 
 namespace trajbench::host {
@@ -45,16 +46,15 @@ int WorkerMain();
 // What became of one cell.
 struct Outcome {
   Cell cell;
-  // The worker's result JSON (host::ToJson), or one made by the parent with
-  // at least status, native_message and error when the worker gave none.
-  nlohmann::json result;
-  int exit_code = -1;       // -1 if killed by a signal.
-  int signal = 0;           // The signal that ended the worker, or 0.
-  std::string stderr_tail;  // The last kStderrTail bytes of its stderr.
-  std::string stdout_tail;  // The same of its stdout (the plugins' prints).
-  double wall_time = 0;     // Seconds from fork to reaping.
-  // User plus system CPU seconds of the worker process (its rusage).
-  double cpu_time = 0;
+  // Its run record: the worker's run fields (or, when the worker gave none,
+  // the runner's account: status, native_message and error), the cell's
+  // fields (SetCellFields) and how the process ended (wall_time, cpu_time,
+  // exit_code, signal, stderr_tail, stdout_tail), with the verdict
+  // completed (CompleteVerdict).
+  RunRecord record;
+
+  // The signal that ended the worker, or 0.
+  int Signal() const;
 };
 
 inline constexpr size_t kStderrTail = 4000;
@@ -93,6 +93,9 @@ class WorkerPool {
     bool killed = false;      // SIGKILL sent after the grace period.
   };
   Outcome Finish(Child& child, int wait_status, const rusage& usage);
+  // The record of what the worker said, or of what became of it when it
+  // said nothing readable.
+  static RunRecord Account(const Child& child, int wait_status);
 
   std::string executable_;
   int jobs_;
