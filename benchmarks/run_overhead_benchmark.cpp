@@ -16,6 +16,10 @@
 // the first pays) and with it disabled (TRAJBENCH_CACHE_DIR empty: every
 // library read in a child of its own, as the first command pays).
 //
+// Beside them, the floor every process of this executable pays
+// (BM_ProcessFloor), and the suite runner's cost per cell, with Ipopt and
+// with a solver that loads no library of its own (BM_WorkerOverhead).
+//
 //   build/bin/trajbench_run_overhead_benchmark --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
@@ -24,9 +28,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -43,8 +49,9 @@ struct Process {
 };
 
 // Runs the trajbench binary with `args` and TRAJBENCH_CACHE_DIR=cache_dir,
-// and parses its stdout as JSON.
-Process Run(const std::vector<std::string>& args, const std::string& cache) {
+// and parses its stdout as JSON if `json`.
+Process Run(const std::vector<std::string>& args, const std::string& cache,
+            bool json = true) {
   std::vector<std::string> env_text;
   for (char** e = environ; *e != nullptr; ++e) {
     if (std::string(*e).rfind("TRAJBENCH_CACHE_DIR=", 0) != 0) {
@@ -91,9 +98,9 @@ Process Run(const std::vector<std::string>& args, const std::string& cache) {
   auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
   p.cpu = seconds(usage.ru_utime) + seconds(usage.ru_stime);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error(bin + " solve failed");
+    throw std::runtime_error(bin + " " + args.at(0) + " failed");
   }
-  p.out = nlohmann::json::parse(text);
+  if (json) p.out = nlohmann::json::parse(text);
   return p;
 }
 
@@ -135,6 +142,76 @@ BENCHMARK_CAPTURE(BM_SolveProcessOverhead, no_cache, false)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(20);
+
+// The floor under every command: a `trajbench schema` process (exec, the
+// dynamic loader with libstdc++, fmt, yaml-cpp and SQLite, static
+// initialization, the command line, exit), which loads no plugin.
+void BM_ProcessFloor(benchmark::State& state) {
+  for (auto _ : state) {
+    const Process p = Run({"schema"}, "", /*json=*/false);
+    state.SetIterationTime(p.wall);
+    state.counters["cpu_ms"] = 1e3 * p.cpu;
+  }
+}
+
+// The suite runner's cost per cell: one `trajbench run` of the same cell
+// repeated 20 times with one worker; per cell, the worker's wall time as the
+// runner measured it (fork to reap) minus its solve_time, from the store.
+// The time of the iteration is the median over the 20 cells. With Ipopt,
+// and with gradient descent (20 iterations), which loads no library beyond
+// its plugin: the difference is what loading Ipopt, MUMPS and LAPACK costs.
+void BM_WorkerOverhead(benchmark::State& state, const char* solver) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("trajbench-worker-overhead-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string suite = (dir / "suite.yaml").string();
+  std::ofstream(suite) << "name: worker-overhead\n"
+                          "problems: [cartpole]\n"
+                          "transcriptions: [hermite-simpson]\n"
+                       << "solvers: [" << solver
+                       << "]\n"
+                          "tolerances: {max_iterations: 20}\n"
+                          "repetitions: 20\n";
+  std::vector<double> overhead, cpu;
+  for (auto _ : state) {
+    const std::string db = (dir / "runs.db").string();
+    fs::remove(db);
+    Run({"run", suite, "--db", db, "--jobs", "1"}, dir.string(),
+        /*json=*/false);
+    const Process report =
+        Run({"report", db, "--format", "json"}, dir.string());
+    overhead.clear();
+    cpu.clear();
+    for (const nlohmann::json& r : report.out.at("runs")) {
+      overhead.push_back(r.at("wall_time").get<double>() -
+                         r.at("solve_time").get<double>());
+      cpu.push_back(r.at("cpu_time").get<double>() -
+                    r.at("solve_cpu_time").get<double>());
+    }
+    if (overhead.size() != 20) throw std::runtime_error("expected 20 runs");
+    std::sort(overhead.begin(), overhead.end());
+    std::sort(cpu.begin(), cpu.end());
+    state.SetIterationTime(overhead[10]);
+  }
+  state.counters["overhead_cpu_ms"] = 1e3 * cpu[10];
+  state.counters["cells"] = static_cast<double>(overhead.size());
+  fs::remove_all(dir);
+}
+
+BENCHMARK(BM_ProcessFloor)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(20);
+BENCHMARK_CAPTURE(BM_WorkerOverhead, ipopt, "ipopt")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_WorkerOverhead, gradient_descent, "gradient-descent")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 

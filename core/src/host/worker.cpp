@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -137,13 +138,27 @@ std::string SelfExecutable() {
 
 namespace {
 
-// The live children of this process, from /proc (each /proc/PID/stat
-// gives the parent as its fourth field).
+// The live children of this process. Linux lists each thread's children
+// in /proc/self/task/TID/children (CONFIG_PROC_CHILDREN, which Debian's
+// kernels have): a few small files, where the fallback below opens the stat
+// file of every process of the machine (about 1.5 ms per call here, paid
+// once by every worker and once per cell by the runner).
 std::vector<pid_t> Children() {
   std::vector<pid_t> out;
-  const pid_t self = getpid();
   // Processes come and go while /proc is read: errors skip, never throw.
   std::error_code ec;
+  bool listed = false;
+  for (std::filesystem::directory_iterator it("/proc/self/task", ec), end;
+       !ec && it != end; it.increment(ec)) {
+    std::ifstream children(it->path() / "children");
+    if (!children) continue;
+    listed = true;
+    for (long pid; children >> pid;) out.push_back(static_cast<pid_t>(pid));
+  }
+  if (listed) return out;
+  // Each /proc/PID/stat gives the parent as its fourth field.
+  const pid_t self = getpid();
+  ec.clear();
   for (std::filesystem::directory_iterator it("/proc", ec), end;
        !ec && it != end; it.increment(ec)) {
     const std::filesystem::directory_entry& entry = *it;
@@ -231,7 +246,12 @@ int WorkerMain() {
     }
     if (no_room) OutOfMemory();
     RunResult result = RunOne(registry, cell.ToRunSpec());
-    out = ToJson(result, request.value("trajectory", false));
+    // The record alone: the runner keeps the provenance per experiment.
+    RunRecord record = MakeRecord(result);
+    if (request.value("trajectory", false)) {
+      record.trajectory = TrajectoryJson(result);
+    }
+    out = RecordToJson(record, {FieldOrigin::kSpec, FieldOrigin::kRun});
   } catch (const UsageError& e) {
     out = Failure("error", e.what());
   } catch (const std::bad_alloc&) {
@@ -334,6 +354,10 @@ void WorkerPool::Start(const Cell& cell,
   c.out_fd = out[0];
   c.err_fd = err[0];
   c.res_fd = res[0];
+  // Readable when the worker has exited (Linux 5.3): Wait polls it with the
+  // pipes. Without it, the end of a worker whose pipes had closed was seen
+  // only on the next round, up to 250 ms later (2 of every 10 cells here).
+  c.pid_fd = static_cast<int>(syscall(SYS_pidfd_open, pid, 0));
   c.start = Clock::now();
   c.deadline = c.start + std::chrono::duration_cast<Clock::duration>(
                              std::chrono::duration<double>(cell.time_limit));
@@ -365,6 +389,7 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
     if (c.out_fd >= 0) fds.push_back({c.out_fd, POLLIN, 0});
     if (c.err_fd >= 0) fds.push_back({c.err_fd, POLLIN, 0});
     if (c.res_fd >= 0) fds.push_back({c.res_fd, POLLIN, 0});
+    if (c.pid_fd >= 0) fds.push_back({c.pid_fd, POLLIN, 0});
   }
   // Wake for the nearest deadline too.
   auto now = Clock::now();
@@ -373,8 +398,13 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
     auto next = c.terminated ? c.kill_at : c.deadline;
     wait = std::min(wait, std::chrono::duration<double>(next - now).count());
   }
+  bool exits_polled = true;
+  for (const Child& c : running_) exits_polled &= c.pid_fd >= 0;
+  // Without pidfds, a worker's exit wakes no poll once its pipes are
+  // closed: look again every 5 ms.
+  const double round = exits_polled ? 0.25 : 0.005;
   int ms =
-      static_cast<int>(std::ceil(std::max(0.0, std::min(wait, 0.25)) * 1000));
+      static_cast<int>(std::ceil(std::max(0.0, std::min(wait, round)) * 1000));
   if (!fds.empty()) {
     poll(fds.data(), fds.size(), ms);  // EINTR: the caller checks its flag.
   } else if (ms > 0) {
@@ -420,7 +450,7 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
       if (c.err_fd >= 0) Drain(c.err_fd, &c.err);
       if (c.res_fd >= 0) Drain(c.res_fd, &c.res);
       done.push_back(Finish(c, status, usage));
-      for (int fd : {c.out_fd, c.err_fd, c.res_fd}) {
+      for (int fd : {c.out_fd, c.err_fd, c.res_fd, c.pid_fd}) {
         if (fd >= 0) close(fd);
       }
       running_.erase(running_.begin() + i);
@@ -515,7 +545,7 @@ void WorkerPool::KillAll() {
     kill(-c.pid, SIGKILL);
     int status;
     waitpid(c.pid, &status, 0);
-    for (int fd : {c.out_fd, c.err_fd, c.res_fd}) {
+    for (int fd : {c.out_fd, c.err_fd, c.res_fd, c.pid_fd}) {
       if (fd >= 0) close(fd);
     }
   }

@@ -87,6 +87,7 @@ class WorkerPool {
     Cell cell;
     pid_t pid = -1;
     int out_fd = -1, err_fd = -1, res_fd = -1;
+    int pid_fd = -1;  // pidfd_open(2) of the worker, or -1.
     std::string out, err, res;
     Clock::time_point start, deadline, kill_at;
     bool terminated = false;  // SIGTERM sent at the deadline.
