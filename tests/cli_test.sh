@@ -155,6 +155,7 @@ done
 plugins=$(dirname "$(dirname "$bin")")/lib/trajbench/plugins
 faults=$(dirname "$(dirname "$bin")")/tests/fault_plugins
 expect 0 "ok   solver 'ipopt': hs071: solved, |z - x*| = " -- check "$plugins/trajbench_ipopt.so"
+expect 0 "ok   solver 'ipopt': capabilities: none declared" -- check "$plugins/trajbench_ipopt.so"
 expect 0 "ok   transcription 'hermite-simpson': brachistochrone: derivatives: " -- \
   check "$plugins/trajbench_hermite_simpson.so"
 expect 0 "ok   problem 'cartpole': derivatives: " -- check "$plugins/trajbench_problems.so"

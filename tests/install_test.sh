@@ -108,7 +108,8 @@ PY
 check=$("$tb" check "$plugin_dir/example_solver.so")
 echo "$check"
 grep -q "^ok   solver 'example-interior-point': hs071: solved" <<<"$check"
-grep -q "^7 passed, 0 failed, 0 skipped$" <<<"$check"
+grep -q "^ok   solver 'example-interior-point': capabilities: " <<<"$check"
+grep -q "^8 passed, 0 failed, 0 skipped$" <<<"$check"
 if "$tb" check "$build/tests/fault_plugins/test_feasibility_solver.so" \
   > "$work/check-fault.log"; then
   echo "FAIL: check passed the feasibility solver"

@@ -172,6 +172,7 @@ int CheckLibrary(const std::string& path, const Registry& registry,
                  kind, rec.name, r.check, r.detail);
       std::fflush(stdout);
     };
+    report(host::CheckCapabilities(rec));
     switch (rec.kind) {
       case PluginKind::kSolver:
         for (const std::string& name : host::SolverCheckNames()) {
@@ -189,8 +190,8 @@ int CheckLibrary(const std::string& path, const Registry& registry,
         for (const auto& r : host::CheckProblem(rec, overrides)) report(r);
         break;
       case PluginKind::kInitializer:
-        fmt::print("     {} '{}': no conformance checks for initializers\n",
-                   kind, rec.name);
+        fmt::print("     {} '{}': no further checks for initializers\n", kind,
+                   rec.name);
         break;
     }
   }

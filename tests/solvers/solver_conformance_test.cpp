@@ -103,6 +103,32 @@ INSTANTIATE_TEST_SUITE_P(AllSolvers, Conformance,
                          ::testing::ValuesIn(Variants()),
                          [](const auto& info) { return info.param.label; });
 
+// Every plugin of the tree declares only its kind's capability bits (the
+// check `trajbench check` runs first), and a solver that declares a
+// problem's bit is told which.
+TEST(Capabilities, EveryPluginDeclaresOnlyItsKindsBits) {
+  int solvers = 0;
+  for (const host::PluginRecord& p : BuildRegistry().plugins()) {
+    const host::CheckResult r = host::CheckCapabilities(p);
+    EXPECT_EQ(r.outcome, host::CheckOutcome::kPass)
+        << PluginKindName(p.kind) << " " << p.name << ": " << r.detail;
+    solvers += p.kind == PluginKind::kSolver;
+  }
+  EXPECT_GE(solvers, 4);
+  host::PluginRecord stray;
+  stray.kind = PluginKind::kSolver;
+  stray.name = "stray";
+  stray.capabilities = kNeedsExactHessian | kSupportsFreeFinalTime;
+  const host::CheckResult r = host::CheckCapabilities(stray);
+  EXPECT_EQ(r.outcome, host::CheckOutcome::kFail);
+  EXPECT_NE(r.detail.find("a solver declares kSupportsFreeFinalTime"),
+            std::string::npos)
+      << r.detail;
+  stray.capabilities = kNeedsDenseDerivatives;
+  EXPECT_NE(host::CheckCapabilities(stray).detail.find("max_variables"),
+            std::string::npos);
+}
+
 // Option error paths: the host rejects bad values before anything runs,
 // and the factories reject inconsistent ones, each naming the culprit.
 std::string UsageMessage(const std::string& solver,

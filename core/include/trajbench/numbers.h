@@ -1,4 +1,5 @@
-// Numbers read from text: the one parser of the SDK and the host.
+// Numbers read from text: the one parser of the SDK and the host; and the
+// one short form in which messages show a number.
 //
 // Suite files, command lines, option values and the environment all read
 // numbers through these functions, so that "what is a number" has one
@@ -12,6 +13,7 @@
 #define TRAJBENCH_NUMBERS_H_
 
 #include <optional>
+#include <string>
 #include <string_view>
 
 namespace trajbench {
@@ -25,6 +27,10 @@ std::optional<int> ParseInt(std::string_view text);
 // A real number as strtod reads it (decimal or hexadecimal, exponent,
 // "inf"), NaN excluded.
 std::optional<double> ParseReal(std::string_view text);
+
+// Six significant digits, as printf's %g ("1e-08", "inf", "-inf", "nan"):
+// a bound or a value in an error message.
+std::string FormatNumber(double value);
 
 }  // namespace trajbench
 

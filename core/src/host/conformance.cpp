@@ -1,5 +1,7 @@
 #include "host/conformance.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -12,6 +14,7 @@
 
 #include "host/run.h"
 #include "trajbench/derivative_check.h"
+#include "trajbench/numbers.h"
 #include "trajbench/problem.h"
 #include "trajbench/transcription.h"
 
@@ -70,7 +73,7 @@ class SmallNlp : public Nlp {
   }
   EvalStatus EvalG(const double* z, double* g) noexcept override {
     if (EvalStatus s = Domain(z); s != EvalStatus::kOk) return s;
-    G(z, g);
+    FormatNumber(z, g);
     return EvalStatus::kOk;
   }
   EvalStatus EvalJacobian(const double* z, double* values) noexcept override {
@@ -110,7 +113,7 @@ class SmallNlp : public Nlp {
  protected:
   virtual double F(const double* z) = 0;
   virtual void GradF(const double* z, double* grad) = 0;
-  virtual void G(const double*, double*) {}
+  virtual void FormatNumber(const double*, double*) {}
   virtual void Jac(const double*, double*) {}  // Row-major m x n.
   // Adds obj_factor hess f + sum lambda_i hess g_i to h (dense n x n).
   virtual void Hess(const double* z, double obj_factor, const double* lambda,
@@ -157,7 +160,7 @@ class TwoPlanes : public SmallNlp {
   }
 
  protected:
-  void G(const double* x, double* g) override {
+  void FormatNumber(const double* x, double* g) override {
     g[0] = x[0] + x[1] + x[2];
     g[1] = x[0] - x[1];
   }
@@ -216,7 +219,7 @@ class DiskWithBound final : public SmallNlp {
     g[0] = 2 * (x[0] - 2);
     g[1] = 2 * (x[1] - 2);
   }
-  void G(const double* x, double* g) override {
+  void FormatNumber(const double* x, double* g) override {
     g[0] = x[0] * x[0] + x[1] * x[1];
     g[1] = x[0] + x[1];
   }
@@ -256,7 +259,7 @@ class Hs071 final : public SmallNlp {
     g[2] = x[0] * x[3] + 1;
     g[3] = x[0] * (x[0] + x[1] + x[2]);
   }
-  void G(const double* x, double* g) override {
+  void FormatNumber(const double* x, double* g) override {
     g[0] = x[0] * x[1] * x[2] * x[3];
     g[1] = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
   }
@@ -304,7 +307,7 @@ class Infeasible final : public SmallNlp {
     g[0] = 2 * x[0];
     g[1] = 2 * x[1];
   }
-  void G(const double* x, double* g) override {
+  void FormatNumber(const double* x, double* g) override {
     g[0] = x[0] + x[1];
     g[1] = x[0] * x[0] + x[1] * x[1];
   }
@@ -412,13 +415,6 @@ CheckResult Skip(const std::string& check, std::string detail) {
   return {check, CheckOutcome::kSkip, std::move(detail)};
 }
 
-std::string G(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
-
 // Judges a solve of a case with a known solution (see the header).
 CheckResult JudgeSolution(const SolverCase& c, SmallNlp& nlp,
                           const SolveResult& r, const std::string& what) {
@@ -438,10 +434,12 @@ CheckResult JudgeSolution(const SolverCase& c, SmallNlp& nlp,
       dz = std::max(dz, std::abs(r.z[j] - nlp.x_star[j]));
     }
     const std::string measured =
-        "|z - x*| = " + G(dz) + ", |f - f*| = " + G(std::abs(f - nlp.f_star));
+        "|z - x*| = " + FormatNumber(dz) +
+        ", |f - f*| = " + FormatNumber(std::abs(f - nlp.f_star));
     if (!(dz <= c.x_tol) || !(std::abs(f - nlp.f_star) <= f_slack)) {
-      return Fail(c.name, what + "; " + measured + " (allowed " + G(c.x_tol) +
-                              ", " + G(f_slack) + ")");
+      return Fail(c.name, what + "; " + measured + " (allowed " +
+                              FormatNumber(c.x_tol) + ", " +
+                              FormatNumber(f_slack) + ")");
     }
     return Pass(c.name, "solved, " + measured + ", " +
                             std::to_string(r.iterations) + " iterations");
@@ -449,10 +447,10 @@ CheckResult JudgeSolution(const SolverCase& c, SmallNlp& nlp,
   if (r.status == SolveStatus::kAcceptable) {
     const double v = nlp.Violation(r.z);
     if (!(v <= 1e-6) || !(f >= nlp.f_star - f_slack)) {
-      return Fail(c.name, what + "; violation " + G(v) +
-                              ", f - f* = " + G(f - nlp.f_star));
+      return Fail(c.name, what + "; violation " + FormatNumber(v) +
+                              ", f - f* = " + FormatNumber(f - nlp.f_star));
     }
-    return Pass(c.name, "acceptable, violation " + G(v));
+    return Pass(c.name, "acceptable, violation " + FormatNumber(v));
   }
   return Fail(c.name, what);
 }
@@ -469,6 +467,52 @@ std::string_view CheckOutcomeName(CheckOutcome outcome) {
       return "skip";
   }
   return "?";
+}
+
+CheckResult CheckCapabilities(const PluginRecord& plugin) {
+  // What each kind may declare (plugin_meta.h): a solver sees an NLP, never
+  // the problem, so the problem-level bits would only mislead its readers.
+  uint64_t allowed = 0;
+  switch (plugin.kind) {
+    case PluginKind::kSolver:
+      allowed = kNeedsExactHessian | kNeedsDenseDerivatives;
+      break;
+    case PluginKind::kTranscription:
+      allowed = kSupportsFreeFinalTime | kSupportsPathConstraints |
+                kSupportsBounds | kProvidesHessian | kNeedsFixedInitialState;
+      break;
+    case PluginKind::kProblem:
+    case PluginKind::kInitializer:
+      break;
+  }
+  const char* names[] = {"kSupportsFreeFinalTime", "kSupportsPathConstraints",
+                         "kSupportsBounds",        "kNeedsExactHessian",
+                         "kNeedsDenseDerivatives", "kProvidesHessian",
+                         "kNeedsFixedInitialState"};
+  std::string stray;
+  for (int bit = 0; bit < 64; ++bit) {
+    const uint64_t b = uint64_t{1} << bit;
+    if (!(plugin.capabilities & b) || (allowed & b)) continue;
+    stray += stray.empty() ? "" : ", ";
+    stray += bit < 7 ? names[bit] : "bit " + std::to_string(bit);
+  }
+  const std::string check = "capabilities";
+  if (!stray.empty()) {
+    return Fail(check, fmt::format("a {} declares {}: not a {}'s capability "
+                                   "(core/include/trajbench/plugin_meta.h)",
+                                   PluginKindName(plugin.kind), stray,
+                                   PluginKindName(plugin.kind)));
+  }
+  if ((plugin.capabilities & kNeedsDenseDerivatives) &&
+      plugin.max_variables <= 0) {
+    return Fail(check,
+                "kNeedsDenseDerivatives without PluginMeta::max_variables: "
+                "the host cannot keep NLPs too large for it away");
+  }
+  return Pass(check, plugin.capabilities == 0
+                         ? "none declared"
+                         : fmt::format("declared bits 0x{:x}, all of its kind",
+                                       plugin.capabilities));
 }
 
 const std::vector<std::string>& SolverCheckNames() {
@@ -607,14 +651,14 @@ std::string CheckNlpStructure(TranscribedNlp& nlp,
   nlp.Bounds(zl.data(), zu.data(), gl.data(), gu.data());
   for (int i = 0; i < d.n; ++i) {
     if (!(zl[i] <= zu[i])) {
-      return "variable " + std::to_string(i) + ": lower bound " + G(zl[i]) +
-             " above upper " + G(zu[i]);
+      return "variable " + std::to_string(i) + ": lower bound " +
+             FormatNumber(zl[i]) + " above upper " + FormatNumber(zu[i]);
     }
   }
   for (int i = 0; i < d.m; ++i) {
     if (!(gl[i] <= gu[i])) {
-      return "constraint " + std::to_string(i) + ": lower bound " + G(gl[i]) +
-             " above upper " + G(gu[i]);
+      return "constraint " + std::to_string(i) + ": lower bound " +
+             FormatNumber(gl[i]) + " above upper " + FormatNumber(gu[i]);
     }
   }
   return "";
@@ -678,14 +722,15 @@ std::string CheckTrajectory(const TranscribedNlp& nlp, const ProblemInfo& info,
   const double t0 = info.initial_time, tf = t.t.back();
   if (!info.free_final_time &&
       std::abs(tf - info.final_time) > 1e-12 * std::max(1.0, tf)) {
-    return "the trajectory ends at " + G(tf) +
-           ", not at t_f = " + G(info.final_time);
+    return "the trajectory ends at " + FormatNumber(tf) +
+           ", not at t_f = " + FormatNumber(info.final_time);
   }
   for (double knot : grid.Times(t0, tf)) {
     const bool found = std::any_of(t.t.begin(), t.t.end(), [&](double s) {
       return std::abs(s - knot) <= 1e-12 * std::max(1.0, std::abs(knot));
     });
-    if (!found) return "the grid's knot t = " + G(knot) + " is not a knot";
+    if (!found)
+      return "the grid's knot t = " + FormatNumber(knot) + " is not a knot";
   }
   return "";
 }

@@ -51,6 +51,10 @@ struct CheckResult {
   std::string detail;  // What was measured, or why it failed or was skipped.
 };
 
+// Every plugin: it declares only its kind's capability bits (plugin_meta.h),
+// and max_variables with kNeedsDenseDerivatives.
+CheckResult CheckCapabilities(const PluginRecord& plugin);
+
 // The solver cases, in order, and the settings they are solved with:
 // SolveSettings' tolerances, 100000 iterations (steepest descent needs
 // thousands on Rosenbrock's valley) and a 5 s wall-time limit.

@@ -6,6 +6,7 @@
 #include <string>
 #include <tuple>
 
+#include "trajbench/numbers.h"
 #include "trajbench/problem_model.h"
 #include "trajbench/transcription.h"
 
@@ -78,13 +79,6 @@ std::string ValidatePlanning(const PlanningView& v, const ProblemInfo& info) {
   return "";
 }
 
-// A bound in a message: six significant digits, "inf" for infinities.
-std::string G(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 }  // namespace
 
 std::string ProblemInfo::Validate() const {
@@ -121,8 +115,9 @@ std::string ProblemInfo::Validate() const {
     }
     if (lo[i] > hi[i]) {
       return std::string(lo_name) + "[" + std::to_string(i) +
-             "] = " + G(lo[i]) + " exceeds " + hi_name + "[" +
-             std::to_string(i) + "] = " + G(hi[i]) + " (" + what + ")";
+             "] = " + FormatNumber(lo[i]) + " exceeds " + hi_name + "[" +
+             std::to_string(i) + "] = " + FormatNumber(hi[i]) + " (" + what +
+             ")";
     }
     return "";
   };
@@ -139,9 +134,10 @@ std::string ProblemInfo::Validate() const {
     for (auto [lo, hi, end] : {std::tuple{&x0_lower, &x0_upper, "initial"},
                                {&xf_lower, &xf_upper, "final"}}) {
       if ((*lo)[i] > x_upper[i] || (*hi)[i] < x_lower[i]) {
-        return std::string("the ") + end + " bounds [" + G((*lo)[i]) + ", " +
-               G((*hi)[i]) + "] of " + what + " lie outside its bounds [" +
-               G(x_lower[i]) + ", " + G(x_upper[i]) + "]";
+        return std::string("the ") + end + " bounds [" +
+               FormatNumber((*lo)[i]) + ", " + FormatNumber((*hi)[i]) +
+               "] of " + what + " lie outside its bounds [" +
+               FormatNumber(x_lower[i]) + ", " + FormatNumber(x_upper[i]) + "]";
       }
     }
   }
@@ -159,9 +155,10 @@ std::string ProblemInfo::Validate() const {
   }
   if (free_final_time &&
       !(final_time >= final_time_min && final_time <= final_time_max)) {
-    return "the final-time guess " + G(final_time) +
+    return "the final-time guess " + FormatNumber(final_time) +
            " lies outside [final_time_min, final_time_max] = [" +
-           G(final_time_min) + ", " + G(final_time_max) + "]";
+           FormatNumber(final_time_min) + ", " + FormatNumber(final_time_max) +
+           "]";
   }
   if (!(final_time > initial_time))
     return "final_time must exceed initial_time";
@@ -183,9 +180,10 @@ std::string ProblemInfo::Validate() const {
       const double lo = std::max(x_lower[i], xf_lower[i]);
       const double hi = std::min(x_upper[i], xf_upper[i]);
       if (!(xf_guess[i] >= lo && xf_guess[i] <= hi)) {
-        return "xf_guess[" + std::to_string(i) + "] = " + G(xf_guess[i]) +
-               " (state '" + state_names[i] + "') lies outside its final " +
-               "bounds [" + G(lo) + ", " + G(hi) + "]";
+        return "xf_guess[" + std::to_string(i) +
+               "] = " + FormatNumber(xf_guess[i]) + " (state '" +
+               state_names[i] + "') lies outside its final " + "bounds [" +
+               FormatNumber(lo) + ", " + FormatNumber(hi) + "]";
       }
     }
   }

@@ -115,8 +115,7 @@ class GradientDescent final : public SolverBase {
     m.description =
         "steepest descent with Armijo backtracking; bounds by projection, "
         "constraints by an augmented Lagrangian (method of multipliers)";
-    m.capabilities =
-        kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
+    m.capabilities = 0;  // First derivatives only.
     m.options = al::Options::Specs(100000);
     m.options.push_back({.name = "initial_step",
                          .type = OptionType::kDouble,

@@ -330,8 +330,7 @@ class IpoptSolver final : public SolverBase {
     m.description =
         "interior-point NLP solver (COIN-OR Ipopt), sparse, exact or "
         "limited-memory Hessian";
-    m.capabilities =
-        kSupportsBounds | kSupportsPathConstraints | kSupportsFreeFinalTime;
+    m.capabilities = 0;  // Sparse; works with or without a Hessian.
     m.options = {
         {"print_level",
          OptionType::kInt,

@@ -171,8 +171,7 @@ class Newton final : public SolverBase {
         "Newton's method with Armijo line search and a regularized exact "
         "(or Gauss-Newton) Hessian; bounds by projected Newton, "
         "constraints by an augmented Lagrangian";
-    m.capabilities = kSupportsBounds | kSupportsPathConstraints |
-                     kSupportsFreeFinalTime | kNeedsExactHessian;
+    m.capabilities = kNeedsExactHessian;
     m.options = al::Options::Specs(200);
     // Newton steps need c1 < 1/2 to accept the unit step near a minimizer
     // (Nocedal and Wright, theorem 3.6).

@@ -319,8 +319,7 @@ class NloptSolver final : public SolverBase {
     m.description =
         "NLopt, any algorithm by name (SLSQP, MMA, CCSAQ, AUGLAG, COBYLA, "
         "L-BFGS, ...), through a dense adapter";
-    m.capabilities = kSupportsBounds | kSupportsPathConstraints |
-                     kSupportsFreeFinalTime | kNeedsDenseDerivatives;
+    m.capabilities = kNeedsDenseDerivatives;
     // Dense m x n Jacobians, and SLSQP's O((n+m)^2) workspace and O(n^3)
     // work per iteration: beyond 2000 variables a run takes minutes per
     // iteration and gigabytes.
