@@ -10,7 +10,6 @@
 #include "host/report.h"
 #include "host/runner.h"
 #include "host/store.h"
-#include "host/worker.h"
 #include "trajbench/numbers.h"
 
 namespace trajbench::cli {
@@ -50,7 +49,6 @@ CLI::Validator IntInRange(int min, int max) {
 struct HarnessCommands::State {
   std::vector<std::string>* plugin_dirs = nullptr;
   CLI::App* run = nullptr;
-  CLI::App* worker = nullptr;
   CLI::App* merge = nullptr;
   CLI::App* report = nullptr;
   CLI::App* compare = nullptr;
@@ -94,7 +92,6 @@ HarnessCommands::HarnessCommands(CLI::App& app,
       ->check(FiniteAtLeast(0, false));
 
   // Hidden (empty group): the child side of an isolated run.
-  s_->worker = app.add_subcommand("worker", "")->group("");
 
   s_->merge = app.add_subcommand("merge", "Merge results databases");
   s_->merge->add_option("out", s_->merge_out, "Output database")->required();
@@ -127,7 +124,6 @@ HarnessCommands::HarnessCommands(CLI::App& app,
 
 std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
   try {
-    if (s_->worker->parsed()) return host::WorkerMain();
     if (s_->run->parsed()) {
       host::RunOptions o = s_->run_options;
       o.plugin_dirs = *s_->plugin_dirs;

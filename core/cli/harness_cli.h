@@ -1,5 +1,6 @@
-// The harness subcommands of `trajbench`: run, merge, report, and the hidden
-// worker. Kept apart from main.cpp, which only dispatches.
+// The harness subcommands of `trajbench`: run, merge, report, compare (the
+// hidden worker is dispatched by main.cpp before the command line is
+// built). Kept apart from main.cpp, which only dispatches.
 #ifndef TRAJBENCH_CLI_HARNESS_CLI_H_
 #define TRAJBENCH_CLI_HARNESS_CLI_H_
 
