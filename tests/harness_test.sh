@@ -387,6 +387,32 @@ grep -q "Performance profile, solve time" "$tmp/r.md" && ok "markdown report" ||
 python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert len(r['runs'])==$total; assert r['profiles']['time']['rho']" "$tmp/r.json" &&
   ok "json report" || fail "json report"
 [ "$(wc -l <"$tmp/r.csv")" -eq $((total + 1)) ] && ok "csv report" || fail "csv report"
+# Tidy CSV: one column per scalar field of the run record (`trajbench
+# schema`), in its order, each row as the store holds it; the histories and
+# trajectories as tables of their own, row for row what the store has.
+"$bin" report "$tmp/all.db" --format csv --table iterations >"$tmp/it.csv" &&
+  "$bin" report "$tmp/all.db" --format csv --table trajectories >"$tmp/tr.csv" &&
+  python3 - "$tmp/r.csv" "$tmp/fields.md" "$tmp/all.db" "$tmp/it.csv" "$tmp/tr.csv" <<'PY' && ok "tidy csv: every scalar field; iterations and trajectories tables" || fail "tidy csv"
+import csv, json, sqlite3, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+fields = [[c.strip() for c in l.strip("|").split("|")] for l in open(sys.argv[2]).read().splitlines()[2:]]
+want = [f[0] for f in fields if f[1] != "JSON"]
+assert list(rows[0].keys()) == want, (list(rows[0].keys())[:5], want[:5])
+con = sqlite3.connect(sys.argv[3])
+db = {r[0]: r for r in con.execute("SELECT run_key, status_flag, error, success, nlp_variables, solver_label FROM runs")}
+for r in rows:
+    k = db[r["run_key"]]
+    assert (r["status_flag"], r["error"], r["success"], r["solver_label"]) == (k[1] or "", k[2] or "", str(k[3]), k[5]), r["run_key"]
+    assert r["nlp_variables"] == ("" if k[4] is None else str(k[4])), r["run_key"]
+it = list(csv.DictReader(open(sys.argv[4])))
+assert len(it) == con.execute("SELECT COUNT(*) FROM iterations").fetchone()[0] > 0, len(it)
+tr = list(csv.DictReader(open(sys.argv[5])))
+want = sum(len(json.loads(t)) * (nx + nu) for t, nx, nu in con.execute("SELECT t, nx, nu FROM trajectories"))
+assert len(tr) == want > 0, (len(tr), want)
+assert {r["kind"] for r in tr} == {"state", "control"}
+PY
+"$bin" report "$tmp/all.db" --table iterations >/dev/null 2>"$tmp/table.err"
+grep -q "give --format csv" "$tmp/table.err" && ok "--table without csv: named" || fail "--table without csv: $(cat "$tmp/table.err")"
 
 # Labels are escaped in every format: a '|' in Markdown, TeX's specials
 # (no \input from a label).

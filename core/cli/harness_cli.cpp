@@ -57,7 +57,8 @@ struct HarnessCommands::State {
   std::string merge_out;
   std::vector<std::string> merge_in;
   bool merge_partial = false;
-  std::string report_db, report_format = "md", report_out;
+  std::string report_db, report_format = "md", report_out,
+                         report_table = "runs";
   std::string compare_a, compare_b, compare_format = "md", compare_out,
                                     compare_fail_on;
 };
@@ -105,6 +106,11 @@ HarnessCommands::HarnessCommands(CLI::App& app,
       ->add_option("--format", s_->report_format, "md, csv, json or latex")
       ->check(CLI::IsMember({"md", "csv", "json", "latex"}));
   s_->report->add_option("--out", s_->report_out, "Write to this file");
+  s_->report
+      ->add_option("--table", s_->report_table,
+                   "With --format csv: runs (default), iterations or "
+                   "trajectories")
+      ->check(CLI::IsMember({"runs", "iterations", "trajectories"}));
 
   s_->compare = app.add_subcommand(
       "compare", "Compare two results (databases or baseline files)");
@@ -155,7 +161,8 @@ std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
       return true;
     };
     if (s_->report->parsed()) {
-      std::string text = host::Report(s_->report_db, s_->report_format);
+      std::string text =
+          host::Report(s_->report_db, s_->report_format, s_->report_table);
       return emit(text, s_->report_out, "report") ? 0 : 1;
     }
     if (s_->compare->parsed()) {

@@ -528,6 +528,79 @@ std::string CsvField(const std::string& f) {
   return s + "\"";
 }
 
+namespace {
+
+// A value as a CSV cell: flags as 0 and 1 (as the database holds them),
+// infinities as inf and -inf, null as the empty cell.
+std::string CsvValue(const nlohmann::json& v) {
+  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
+  if (v.is_number_float() && std::isinf(v.get<double>())) {
+    return v.get<double>() > 0 ? "inf" : "-inf";
+  }
+  return CsvField(Str(v));
+}
+
+// The per-iteration histories, one row per record (SCHEMA.md's iterations
+// table), or the trajectories in long form: one row per knot and variable.
+std::string CsvTable(const std::string& db, const std::string& table) {
+  Store store(db, StoreMode::kReadOnly);
+  std::string s;
+  if (table == "iterations") {
+    s = "run_key,step";
+    for (const std::string& c : HistoryColumns()) {
+      s += ',';
+      s += c;
+    }
+    s += "\n";
+    for (const nlohmann::json& row :
+         Query(store, "SELECT * FROM iterations ORDER BY run_key, step")) {
+      s += CsvValue(row["run_key"]);
+      s += ',';
+      s += CsvValue(row["step"]);
+      for (const std::string& c : HistoryColumns()) {
+        s += ',';
+        s += CsvValue(row[c]);
+      }
+      s += "\n";
+    }
+    return s;
+  }
+  s = "run_key,knot,t,kind,name,value\n";
+  for (const nlohmann::json& row :
+       Query(store, "SELECT * FROM trajectories ORDER BY run_key")) {
+    const std::string key = CsvField(Str(row["run_key"]));
+    auto array = [&](const char* column) {
+      return nlohmann::json::parse(Str(row[column]), nullptr, false);
+    };
+    const nlohmann::json t = array("t"), x = array("x"), u = array("u"),
+                         xn = array("state_names"), un = array("control_names");
+    const size_t nx = row["nx"].get<size_t>(), nu = row["nu"].get<size_t>();
+    if (!t.is_array() || !x.is_array() || !u.is_array() ||
+        x.size() != t.size() * nx || u.size() != t.size() * nu) {
+      throw std::runtime_error("'" + db + "': the trajectory of run " + key +
+                               " is malformed");
+    }
+    auto name = [](const nlohmann::json& names, size_t i, const char* kind) {
+      return names.is_array() && i < names.size() && names[i].is_string()
+                 ? names[i].get<std::string>()
+                 : fmt::format("{}{}", kind, i);
+    };
+    for (size_t k = 0; k < t.size(); ++k) {
+      for (size_t i = 0; i < nx + nu; ++i) {
+        const bool state = i < nx;
+        const size_t j = state ? i : i - nx;
+        s += fmt::format("{},{},{},{},{},{}\n", key, k, CsvValue(t[k]),
+                         state ? "state" : "control",
+                         CsvField(state ? name(xn, j, "x") : name(un, j, "u")),
+                         CsvValue(state ? x[k * nx + j] : u[k * nu + j]));
+      }
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
 const std::vector<double>& ProfileTaus() {
   static const std::vector<double> taus = {1, 1.25, 1.5, 2, 3, 5, 10, 100};
   return taus;
@@ -569,11 +642,24 @@ Profile PerformanceProfile(
   return p;
 }
 
-std::string Report(const std::string& db, const std::string& format) {
+std::string Report(const std::string& db, const std::string& format,
+                   const std::string& table) {
   if (format != "md" && format != "csv" && format != "json" &&
       format != "latex") {
     throw std::runtime_error("unknown format '" + format +
                              "' (known: md, csv, json, latex)");
+  }
+  if (table != "runs") {
+    if (table != "iterations" && table != "trajectories") {
+      throw std::runtime_error("unknown table '" + table +
+                               "' (known: runs, iterations, trajectories)");
+    }
+    if (format != "csv") {
+      throw std::runtime_error("--table " + table +
+                               " is a CSV table: give "
+                               "--format csv");
+    }
+    return CsvTable(db, table);
   }
   Data d = Collect(db);
   if (format == "json") {
@@ -598,46 +684,13 @@ std::string Report(const std::string& db, const std::string& format) {
     return j.dump(2) + "\n";
   }
   if (format == "csv") {
-    const std::vector<Field> cols = {
-        Field::run_key,
-        Field::problem_label,
-        Field::problem_params,
-        Field::intervals,
-        Field::method,
-        Field::transcription,
-        Field::solver,
-        Field::initializer,
-        Field::seed,
-        Field::repetition,
-        Field::status,
-        Field::verdict,
-        Field::success,
-        Field::infeasible_parts,
-        Field::certified,
-        Field::kkt_stationarity,
-        Field::native_message,
-        Field::objective,
-        Field::objective_true,
-        Field::objective_gap,
-        Field::defect_max,
-        Field::dense_defect_max,
-        Field::collocation_error,
-        Field::resim_error,
-        Field::continuity_gap,
-        Field::bound_violation_points,
-        Field::bound_violation,
-        Field::path_violation,
-        Field::boundary_violation,
-        Field::feasible,
-        Field::iterations,
-        Field::setup_time,
-        Field::solve_time,
-        Field::solve_cpu_time,
-        Field::callback_time,
-        Field::solver_time,
-        Field::wall_time,
-        Field::concurrent,
-    };
+    // Tidy: one row per run, one column per scalar field of the run record
+    // (record.h), in the record's order; the JSON-valued fields are left
+    // out (their scalars are fields of their own, or in the JSON report).
+    std::vector<Field> cols;
+    for (const FieldSpec& f : RunFields()) {
+      if (f.type != FieldType::kJson) cols.push_back(f.field);
+    }
     std::string s;
     for (size_t i = 0; i < cols.size(); ++i) {
       if (i) s += ",";
@@ -647,9 +700,7 @@ std::string Report(const std::string& db, const std::string& format) {
     for (const auto& r : d.runs) {
       for (size_t i = 0; i < cols.size(); ++i) {
         if (i) s += ",";
-        const nlohmann::json& v = r[cols[i]];
-        // Flags as 0 and 1, as the database holds them.
-        s += CsvField(v.is_boolean() ? (v.get<bool>() ? "1" : "0") : Str(v));
+        s += CsvValue(r[cols[i]]);
       }
       s += "\n";
     }

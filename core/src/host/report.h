@@ -44,8 +44,14 @@ std::string MarkdownCell(const std::string& text);
 std::string CsvField(const std::string& field);
 
 // Reads the database and renders a report: format md, csv, json or latex.
-// Throws std::runtime_error for an unreadable database or unknown format.
-std::string Report(const std::string& db, const std::string& format);
+// `table` runs (the default: the summary tables, or with csv one row per run
+// and one column per scalar field of the run record), or with csv the
+// iterations (one row per history record) or the trajectories (one row per
+// knot and variable: run_key, knot, t, kind, name, value). Throws
+// std::runtime_error for an unreadable database, an unknown format or
+// table, or a table without csv.
+std::string Report(const std::string& db, const std::string& format,
+                   const std::string& table = "runs");
 
 }  // namespace trajbench::host
 
