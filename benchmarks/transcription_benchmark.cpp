@@ -14,6 +14,7 @@
 #include <random>
 
 #include "host/loader.h"
+#include "trajbench/stage_view.h"
 
 namespace trajbench {
 namespace {
@@ -22,6 +23,9 @@ struct Variant {
   std::string label;
   std::string transcription;
   host::OptionList options;
+  // The NLP wrapped once more in its own stage view (WithStages): beside
+  // the plain variant, what one row permutation costs per evaluation.
+  bool restaged = false;
 };
 
 const std::vector<Variant>& Variants() {
@@ -32,6 +36,11 @@ const std::vector<Variant>& Variants() {
        {{"form", "compressed"}}},
       {"trapezoid", "direct-transcription", {{"rule", "trapezoid"}}},
       {"multiple-shooting-rk4", "multiple-shooting", {{"integrator", "rk4"}}},
+      {"multiple-shooting-rk4-restaged",
+       "multiple-shooting",
+       {{"integrator", "rk4"}},
+       true},
+      {"hermite-simpson-restaged", "hermite-simpson", {}, true},
       {"single-shooting-rk4", "single-shooting", {{"integrator", "rk4"}}},
       {"single-shooting-rk4-forward-gradient",
        "single-shooting",
@@ -71,6 +80,16 @@ std::unique_ptr<Fixture> Make(const Variant& v, int n) {
   f->nlp.reset(f->transcription->Transcribe(*f->problem, grid, guess, &error));
   if (!f->nlp) throw std::runtime_error(error);
   const NlpDims d = f->nlp->dims();
+  if (v.restaged) {
+    StageView view;
+    if (!f->nlp->Stages(&view)) throw std::runtime_error("no stage view");
+    std::vector<int> stages(d.n, -1);
+    for (int k = 0; k < view.num_stages(); ++k) {
+      std::fill(stages.begin() + view.var_begin[k],
+                stages.begin() + view.var_begin[k + 1], k);
+    }
+    f->nlp = WithStages(std::move(f->nlp), stages);
+  }
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0, 0.1);
   for (auto& z : f->z) {

@@ -7,6 +7,7 @@ add_library(trajbench_sdk STATIC
   src/sdk/numbers.cpp
   src/sdk/options.cpp
   src/sdk/problem.cpp
+  src/sdk/stage_view.cpp
   src/sdk/status.cpp
   src/sdk/trajectory.cpp)
 add_library(trajbench::sdk ALIAS trajbench_sdk)

@@ -15,6 +15,7 @@
 #include "host/conformance.h"
 #include "test_util.h"
 #include "trajbench/derivative_check.h"
+#include "trajbench/stage_view.h"
 
 // Every heap allocation of the process goes through malloc (operator new,
 // Eigen's aligned_malloc), here counted while g_counting is set: the NLP
@@ -232,6 +233,65 @@ TEST_P(TranscriptionConformance, StructureIsFixedAndWellFormed) {
   EXPECT_EQ(host::CheckNlpStructure(*nlp_, z), "");
 }
 
+// Every transcription with a stage structure declares it (CheckNlpStructure
+// above checks it against the Jacobian and the Hessian): N + 1 stages, one
+// per knot, with rows; single shooting, whose rows all depend on every
+// control, declares none. Giving a staged NLP its view again changes no
+// row, and a variable order out of stage is refused, naming the variable.
+TEST_P(TranscriptionConformance, StageViewWhereTheStructureHasOne) {
+  const Case& c = GetParam();
+  StageView view;
+  if (c.variant.transcription == "single-shooting") {
+    EXPECT_FALSE(nlp_->Stages(&view));
+    return;
+  }
+  ASSERT_TRUE(nlp_->Stages(&view)) << c.variant.transcription;
+  const NlpDims d = nlp_->dims();
+  EXPECT_EQ(view.num_stages(), grid_.intervals() + 1);
+  const ProblemInfo& info = c.problem.problem->info();
+  EXPECT_EQ(d.n - view.var_begin.back(), info.free_final_time ? 1 : 0);
+  for (int k = 0; k < view.num_stages(); ++k) {
+    EXPECT_GE(view.var_begin[k + 1] - view.var_begin[k], info.nx())
+        << "stage " << k;
+  }
+  std::vector<int> var_stage(d.n, -1);
+  for (int k = 0; k < view.num_stages(); ++k) {
+    for (int j = view.var_begin[k]; j < view.var_begin[k + 1]; ++j) {
+      var_stage[j] = k;
+    }
+  }
+  std::vector<int> rows(d.nnz_jac), cols(d.nnz_jac);
+  nlp_->JacobianStructure(rows.data(), cols.data());
+  // A second NLP of the same cell, to give its view again.
+  auto fresh = [&] {
+    const ProblemInfo& pi = problem_->info();
+    const Trajectory guess =
+        DefaultGuess(pi, grid_.Times(pi.initial_time, pi.final_time));
+    std::string error;
+    std::unique_ptr<TranscribedNlp> n(
+        transcription_->Transcribe(*problem_, grid_, guess, &error));
+    EXPECT_NE(n, nullptr) << error;
+    return n;
+  };
+  auto again = WithStages(fresh(), var_stage);
+  StageView same;
+  ASSERT_TRUE(again->Stages(&same));
+  EXPECT_EQ(same.var_begin, view.var_begin);
+  EXPECT_EQ(same.row_begin, view.row_begin);
+  std::vector<int> rows2(d.nnz_jac), cols2(d.nnz_jac);
+  again->JacobianStructure(rows2.data(), cols2.data());
+  EXPECT_EQ(rows2, rows);
+  std::swap(var_stage[0], var_stage[view.var_begin[2]]);
+  try {
+    WithStages(fresh(), var_stage);
+    ADD_FAILURE() << "a variable order out of stage was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("WithStages: variable 0 "),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 std::string OptionOf(const Case& c, const std::string& key) {
   for (const auto& [k, v] : c.variant.options) {
     if (k == key) return v;
@@ -391,7 +451,6 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const Case& c = GetParam();
   const std::string& name = c.variant.transcription;
   double factor = 0;
-  int blocks_per_interval = 1;
   std::string rule, form;
   for (const auto& [k, v] : c.variant.options) {
     if (k == "rule") rule = v;
@@ -400,7 +459,6 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   const bool separated = name == "hermite-simpson" && form != "compressed";
   if (name == "hermite-simpson") {
     factor = 1.5;
-    blocks_per_interval = separated ? 2 : 1;
   } else if (name == "direct-transcription") {
     factor = rule == "trapezoid" ? 2.0 : 1.0;
   } else {
@@ -426,6 +484,9 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
   ASSERT_EQ(static_cast<int>(tr.constraint_times.size()), grid_.intervals());
   std::vector<double> g(nlp_->dims().m);
   ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
+  // Interval j's defect rows lead its stage's rows (the stage view).
+  StageView view;
+  ASSERT_TRUE(nlp_->Stages(&view));
   std::vector<double> x(nx), xd(nx), u(nu), f(nx);
   for (int j = 0; j < grid_.intervals(); ++j) {
     const double t = tr.constraint_times[j];
@@ -437,7 +498,7 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
         EvalStatus::kOk);
     const double h = tr.t[j + 1] - tr.t[j];
     for (int i = 0; i < nx; ++i) {
-      const double expected = factor * g[j * blocks_per_interval * nx + i] / h;
+      const double expected = factor * g[view.row_begin[j] + i] / h;
       EXPECT_NEAR(xd[i] - f[i], expected,
                   1e-9 * std::max(1.0, std::abs(expected)))
           << "interval " << j << ", state " << i;

@@ -16,6 +16,7 @@
 #include "trajbench/derivative_check.h"
 #include "trajbench/numbers.h"
 #include "trajbench/problem.h"
+#include "trajbench/stage_view.h"
 #include "trajbench/transcription.h"
 
 namespace trajbench::host {
@@ -660,6 +661,19 @@ std::string CheckNlpStructure(TranscribedNlp& nlp,
       return "constraint " + std::to_string(i) + ": lower bound " +
              FormatNumber(gl[i]) + " above upper " + FormatNumber(gu[i]);
     }
+  }
+  // A declared stage view must match both structures.
+  if (StageView view; nlp.Stages(&view)) {
+    std::vector<int> hr, hc;
+    if (nlp.has_hessian()) {
+      hr.resize(d.nnz_hess);
+      hc.resize(d.nnz_hess);
+      nlp.HessianStructure(hr.data(), hc.data());
+    }
+    const std::string wrong = CheckStageView(
+        view, d, r1.data(), c1.data(), nlp.has_hessian() ? hr.data() : nullptr,
+        nlp.has_hessian() ? hc.data() : nullptr);
+    if (!wrong.empty()) return "stage view: " + wrong;
   }
   return "";
 }

@@ -69,8 +69,9 @@ CheckResult CheckSolverCase(const PluginRecord& solver,
 // What is wrong with the NLP's structure at the evaluable point z (n
 // entries), or empty: every Jacobian and Hessian entry in range (the
 // Hessian's in the lower triangle) and written finite by an evaluation,
-// the structure the same before and after evaluations, and every bound
-// pair ordered.
+// the structure the same before and after evaluations, every bound pair
+// ordered, and a declared stage view true to both structures
+// (CheckStageView).
 std::string CheckNlpStructure(TranscribedNlp& nlp,
                               const std::vector<double>& z);
 

@@ -14,6 +14,7 @@
 // implies (README.md in this folder).
 #include "collocation_nlp.h"
 #include "trajbench/plugin.h"
+#include "trajbench/stage_view.h"
 
 namespace trajbench {
 namespace {
@@ -154,8 +155,15 @@ class DirectTranscription final : public TranscriptionBase {
       }
       return EvalStatus::kOk;
     };
-    return std::make_unique<collocation::CollocationNlp>(
-        problem, std::move(layout), guess, builder);
+    // Stage k: knot k (x_k, u_k); a defect block goes to its interval's
+    // first knot, the path rows to their knot.
+    const ProblemInfo& info = problem.info();
+    const std::vector<int> stages =
+        PointMajorStages(layout.num_points, info.nx() + info.nu(), 1,
+                         info.free_final_time ? 1 : 0);
+    return WithStages(std::make_unique<collocation::CollocationNlp>(
+                          problem, std::move(layout), guess, builder),
+                      stages);
   }
 
  private:

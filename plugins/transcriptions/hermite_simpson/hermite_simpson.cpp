@@ -23,6 +23,7 @@
 #include "collocation_nlp.h"
 #include "compressed_nlp.h"
 #include "trajbench/plugin.h"
+#include "trajbench/stage_view.h"
 
 namespace trajbench {
 namespace {
@@ -98,8 +99,16 @@ class HermiteSimpson final : public TranscriptionBase {
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
     if (compressed_) {
-      return std::make_unique<hermite_simpson::CompressedNlp>(problem, grid,
-                                                              guess);
+      // Stage k < N: (x_k, u_k, u_ck); stage N: (x_N, u_N).
+      const ProblemInfo& info = problem.info();
+      const int nx = info.nx(), nu = info.nu(), N = grid.intervals();
+      std::vector<int> stages;
+      for (int k = 0; k < N; ++k) stages.insert(stages.end(), nx + 2 * nu, k);
+      stages.insert(stages.end(), nx + nu, N);
+      if (info.free_final_time) stages.push_back(-1);
+      return WithStages(std::make_unique<hermite_simpson::CompressedNlp>(
+                            problem, grid, guess),
+                        stages);
     }
     Layout layout = SeparatedLayout(grid, problem.info().num_path > 0);
     const int N = grid.intervals();
@@ -123,8 +132,15 @@ class HermiteSimpson final : public TranscriptionBase {
       }
       return EvalStatus::kOk;
     };
-    return std::make_unique<collocation::CollocationNlp>(
-        problem, std::move(layout), guess, builder);
+    // Stage k: knot k and the midpoint after it (points 2k, 2k + 1); the
+    // last stage is knot N alone.
+    const ProblemInfo& info = problem.info();
+    const std::vector<int> stages =
+        PointMajorStages(layout.num_points, info.nx() + info.nu(), 2,
+                         info.free_final_time ? 1 : 0);
+    return WithStages(std::make_unique<collocation::CollocationNlp>(
+                          problem, std::move(layout), guess, builder),
+                      stages);
   }
 
  private:

@@ -28,6 +28,7 @@
 
 #include "shooting_common.h"
 #include "trajbench/plugin.h"
+#include "trajbench/stage_view.h"
 
 namespace trajbench {
 namespace {
@@ -425,7 +426,12 @@ class MultipleShooting final : public TranscriptionBase {
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
-    return std::make_unique<MultipleShootingNlp>(problem, grid, guess, config_);
+    // Stage k: (x_k, u_k); continuity row block k goes to stage k.
+    const ProblemInfo& info = problem.info();
+    return WithStages(
+        std::make_unique<MultipleShootingNlp>(problem, grid, guess, config_),
+        PointMajorStages(grid.intervals() + 1, info.nx() + info.nu(), 1,
+                         info.free_final_time ? 1 : 0));
   }
 
  private:
