@@ -411,8 +411,9 @@ want = sum(len(json.loads(t)) * (nx + nu) for t, nx, nu in con.execute("SELECT t
 assert len(tr) == want > 0, (len(tr), want)
 assert {r["kind"] for r in tr} == {"state", "control"}
 PY
-"$bin" report "$tmp/all.db" --table iterations >/dev/null 2>"$tmp/table.err"
-grep -q "give --format csv" "$tmp/table.err" && ok "--table without csv: named" || fail "--table without csv: $(cat "$tmp/table.err")"
+rc=0
+"$bin" report "$tmp/all.db" --table iterations >/dev/null 2>"$tmp/table.err" || rc=$?
+[ "$rc" = 2 ] && grep -q "give --format csv" "$tmp/table.err" && ok "--table without csv: a usage error, named" || fail "--table without csv: exit $rc, $(cat "$tmp/table.err")"
 
 # Labels are escaped in every format: a '|' in Markdown, TeX's specials
 # (no \input from a label).

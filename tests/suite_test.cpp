@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "host/report.h"
+#include "host/runner.h"
 #include "test_util.h"
 
 namespace trajbench::host {
@@ -360,6 +361,18 @@ TEST(ProfileTest, RatiosToTheBestMethodPerInstance) {
   EXPECT_DOUBLE_EQ(at(0, 100), 2.0 / 3);  // Never solves p3.
   EXPECT_DOUBLE_EQ(at(1, 1), 2.0 / 3);    // Tied on p2, alone on p3.
   EXPECT_DOUBLE_EQ(at(1, 2), 1.0);        // 2x on p1.
+}
+
+// The progress line's ETA: the cells left at the mean cell time over the
+// jobs, and no estimate when only a cell already past the mean is left (the
+// ETA had sat at 0:01 for 36 s while the last cell ran).
+TEST(Progress, TheEtaDoesNotSitAtZeroWhileTheLastCellRuns) {
+  EXPECT_EQ(EstimateRemaining(0, {}, 1.0, 1), "-");
+  EXPECT_EQ(EstimateRemaining(5, {}, NAN, 1), "-");
+  EXPECT_EQ(EstimateRemaining(10, {}, 6.0, 2), "0:30");
+  EXPECT_EQ(EstimateRemaining(3, {2.0}, 6.0, 1), "0:16");
+  EXPECT_EQ(EstimateRemaining(1, {36.0}, 1.0, 1), "?");
+  EXPECT_EQ(EstimateRemaining(2, {36.0}, 1.0, 1), "0:01");
 }
 
 }  // namespace

@@ -82,14 +82,16 @@
 #else
 #define TRAJBENCH_NDEBUG_TAG "debug"
 #endif
+// The Eigen the plugin is compiled with, e.g. "3.4.0": in the build tag,
+// and for plugins whose backend is Eigen, their backend_version.
+#define TRAJBENCH_EIGEN_VERSION      \
+  TRAJBENCH_STR(EIGEN_WORLD_VERSION) \
+  "." TRAJBENCH_STR(EIGEN_MAJOR_VERSION) "." TRAJBENCH_STR(EIGEN_MINOR_VERSION)
 // E.g. "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx202002".
-#define TRAJBENCH_BUILD_TAG \
-  TRAJBENCH_COMPILER_TAG ";" TRAJBENCH_STDLIB_TAG                    \
-                         ";eigen-" TRAJBENCH_STR(EIGEN_WORLD_VERSION) "." \
-                             TRAJBENCH_STR(EIGEN_MAJOR_VERSION) "."       \
-                                 TRAJBENCH_STR(EIGEN_MINOR_VERSION)       \
-                                     ";" TRAJBENCH_NDEBUG_TAG             \
-                                     ";cxx" TRAJBENCH_STR(__cplusplus)
+#define TRAJBENCH_BUILD_TAG                                      \
+  TRAJBENCH_COMPILER_TAG                                         \
+      ";" TRAJBENCH_STDLIB_TAG ";eigen-" TRAJBENCH_EIGEN_VERSION \
+      ";" TRAJBENCH_NDEBUG_TAG ";cxx" TRAJBENCH_STR(__cplusplus)
 
 extern "C" {
 

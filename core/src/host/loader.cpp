@@ -159,6 +159,8 @@ struct Registry::Cache {
   bool refresh = false;
   std::string host;  // HostKey() of this process.
   nlohmann::json libraries = nlohmann::json::object();  // Path -> entry.
+  bool changed = false;  // An entry not yet written.
+  bool batch = false;    // LoadAll is under way: write at its end.
 };
 
 namespace {
@@ -199,6 +201,13 @@ void Registry::CacheDescription(const std::string& path,
       plugins.at(0).at("file_signature").get<std::string>();
   if (signature.empty()) return;
   cache_->libraries[path] = {{"signature", signature}, {"plugins", plugins}};
+  cache_->changed = true;
+  if (!cache_->batch) WriteCache();
+}
+
+void Registry::WriteCache() {
+  if (cache_ == nullptr || !cache_->changed) return;
+  cache_->changed = false;
   // Written whole to a file of this process, then renamed over the cache:
   // concurrent commands never read a partial file (the last one's entries
   // win; what it lacks is read again next time).
@@ -234,6 +243,9 @@ std::vector<std::string> Registry::SearchPath(
 }
 
 void Registry::LoadAll(const std::vector<std::string>& plugin_dirs) {
+  // The cache file is written once, after every library (it had been
+  // rewritten whole for each library read afresh: 13 times on a cold cache).
+  if (cache_ != nullptr) cache_->batch = true;
   for (const std::string& dir : SearchPath(plugin_dirs)) {
     searched_.push_back(dir);
     // Only a missing directory that the user named is worth a failure line.
@@ -241,6 +253,10 @@ void Registry::LoadAll(const std::vector<std::string>& plugin_dirs) {
                                          dir) != plugin_dirs.end()) {
       failures_.push_back({dir, "not a directory"});
     }
+  }
+  if (cache_ != nullptr) {
+    cache_->batch = false;
+    WriteCache();
   }
 }
 

@@ -186,8 +186,12 @@ class Registry {
   void Add(PluginRecord record);
 
   struct Cache;
-  // Saves the cache's entry for `path` from a child's description.
+  // Keeps the cache's entry for `path` from a child's description, and
+  // writes the cache file unless LoadAll is under way (it writes once, at
+  // its end).
   void CacheDescription(const std::string& path, const nlohmann::json& plugins);
+  // Writes the cache file if an entry changed since it was read or written.
+  void WriteCache();
 
   Loading loading_;
   std::shared_ptr<Cache> cache_;  // Null: none.

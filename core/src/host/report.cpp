@@ -646,16 +646,16 @@ std::string Report(const std::string& db, const std::string& format,
                    const std::string& table) {
   if (format != "md" && format != "csv" && format != "json" &&
       format != "latex") {
-    throw std::runtime_error("unknown format '" + format +
+    throw UsageError("unknown format '" + format +
                              "' (known: md, csv, json, latex)");
   }
   if (table != "runs") {
     if (table != "iterations" && table != "trajectories") {
-      throw std::runtime_error("unknown table '" + table +
+      throw UsageError("unknown table '" + table +
                                "' (known: runs, iterations, trajectories)");
     }
     if (format != "csv") {
-      throw std::runtime_error("--table " + table +
+      throw UsageError("--table " + table +
                                " is a CSV table: give "
                                "--format csv");
     }

@@ -48,8 +48,8 @@ std::string CsvField(const std::string& field);
 // and one column per scalar field of the run record), or with csv the
 // iterations (one row per history record) or the trajectories (one row per
 // knot and variable: run_key, knot, t, kind, name, value). Throws
-// std::runtime_error for an unreadable database, an unknown format or
-// table, or a table without csv.
+// UsageError for an unknown format or table, or a table without csv;
+// std::runtime_error for an unreadable database.
 std::string Report(const std::string& db, const std::string& format,
                    const std::string& table = "runs");
 

@@ -5,7 +5,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -33,6 +35,29 @@ std::string Clock(double seconds) {
     return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
   return fmt::format("{}:{:02}", s / 60, s % 60);
 }
+
+}  // namespace
+
+std::string EstimateRemaining(size_t remaining, const std::vector<double>& ages,
+                              double mean_cell_seconds, int jobs) {
+  if (remaining == 0 || std::isnan(mean_cell_seconds) || jobs < 1) return "-";
+  // The cells not started at the mean, and what the running ones have left
+  // of it, spread over the jobs.
+  double left =
+      mean_cell_seconds *
+      static_cast<double>(remaining - std::min(remaining, ages.size()));
+  bool past = false;
+  for (double age : ages) {
+    left += std::max(0.0, mean_cell_seconds - age);
+    past |= age > mean_cell_seconds;
+  }
+  // Only running cells are left and one is past the mean: no estimate, not
+  // one that counts down to 0 and stays there.
+  if (past && remaining <= ages.size()) return "?";
+  return Clock(left / jobs);
+}
+
+namespace {
 
 std::string CellLine(const Cell& c) {
   return fmt::format("{}  {:<24} N={:<4} {:<40} seed={} rep={}", c.key,
@@ -184,15 +209,31 @@ int RunSuite(const RunOptions& opt) {
     const size_t total = todo.size();
     size_t done = 0, failures = 0;
     double last_line = 0;
+    double worker_seconds = 0;  // Wall time of the finished workers.
+    size_t timed = 0;           // Finished workers (skips are not).
     WorkerPool pool(SelfExecutable(), jobs, opt.trajectories);
     auto progress = [&](bool final) {
-      double t = elapsed();
-      std::string eta = done > 0 && done < total
-                            ? Clock(t / done * (total - done))
-                            : std::string("-");
+      const double t = elapsed();
+      const auto running = pool.Running();
+      std::vector<double> ages;
+      for (const auto& r : running) ages.push_back(r.second);
+      const std::string eta =
+          final ? "-"
+                : EstimateRemaining(total - done, ages,
+                                    timed ? worker_seconds / timed : NAN, jobs);
       std::string line =
           fmt::format("[{}/{}] {} failed, {} running, elapsed {}, ETA {}", done,
-                      total, failures, pool.running(), Clock(t), eta);
+                      total, failures, running.size(), Clock(t), eta);
+      if (!final && !running.empty()) {
+        // The cell that has run longest.
+        auto longest = std::max_element(
+            running.begin(), running.end(),
+            [](const auto& a, const auto& b) { return a.second < b.second; });
+        line += fmt::format("; longest: {} N={} {} ({})",
+                            longest->first->problem.label,
+                            longest->first->intervals, longest->first->Method(),
+                            Clock(longest->second));
+      }
       if (live) {
         std::cerr << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
       } else if (final || t - last_line >= opt.progress_interval) {
@@ -205,14 +246,18 @@ int RunSuite(const RunOptions& opt) {
       o.record.Set(Field::concurrent, jobs > 1);
       store.RecordRun(experiment, o.record);
       ++done;
+      if (const double w = o.record.Real(Field::wall_time); !std::isnan(w)) {
+        worker_seconds += w;
+        ++timed;
+      }
       if (o.record.Text(Field::verdict) == VerdictName(Verdict::kFailed)) {
         ++failures;
-        if (!live) {
-          std::cerr << fmt::format(
-              "  {} {} N={} {}: {}\n", o.record.Text(Field::status),
-              o.cell.problem.label, o.cell.intervals, o.cell.Method(),
-              o.record.Text(Field::native_message));
-        }
+        // On a terminal too: above the progress line, which is redrawn.
+        std::cerr << fmt::format(
+            "{}  {} {} N={} {}: {}\n", live ? "\r\033[K" : "",
+            o.record.Text(Field::status), o.cell.problem.label,
+            o.cell.intervals, o.cell.Method(),
+            o.record.Text(Field::native_message));
       }
     };
 

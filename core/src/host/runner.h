@@ -2,6 +2,7 @@
 #ifndef TRAJBENCH_HOST_RUNNER_H_
 #define TRAJBENCH_HOST_RUNNER_H_
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,14 @@ struct RunOptions {
 // experiment is marked interrupted), 1 the store failed. Throws UsageError
 // (exit 2) for a malformed suite, filter or shard.
 int RunSuite(const RunOptions& options);
+
+// The progress line's ETA: `remaining` cells not yet recorded, of which
+// ages.size() are running (each with its seconds so far), at
+// mean_cell_seconds per cell (NaN: none finished yet) over `jobs` workers.
+// "-" when there is nothing to estimate; "?" when only running cells are
+// left and one has run past the mean (the estimate would sit at 0:00).
+std::string EstimateRemaining(size_t remaining, const std::vector<double>& ages,
+                              double mean_cell_seconds, int jobs);
 
 // Merges databases into `out` (created if missing). Every input is checked
 // first (a trajbench database that passes its integrity check), and so is

@@ -43,8 +43,10 @@ void CompleteVerdict(RunRecord* record) {
                 record->Text(Field::verdict) == VerdictName(Verdict::kSuccess));
     return;
   }
+  // VerdictInputs holds a view: the status must outlive it.
+  const std::string status = record->Text(Field::status);
   VerdictInputs in;
-  in.status = record->Text(Field::status);
+  in.status = status;
   const Verdict v = JudgeRun(in);
   record->Set(Field::verdict, std::string(VerdictName(v)));
   record->Set(Field::success, v == Verdict::kSuccess);

@@ -383,6 +383,16 @@ bool Drain(int fd, std::string* into) {
 
 }  // namespace
 
+std::vector<std::pair<const Cell*, double>> WorkerPool::Running() const {
+  std::vector<std::pair<const Cell*, double>> cells;
+  const auto now = Clock::now();
+  for (const Child& c : running_) {
+    cells.emplace_back(&c.cell,
+                       std::chrono::duration<double>(now - c.start).count());
+  }
+  return cells;
+}
+
 std::vector<Outcome> WorkerPool::Wait(double seconds) {
   std::vector<pollfd> fds;
   for (const Child& c : running_) {

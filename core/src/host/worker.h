@@ -70,6 +70,8 @@ class WorkerPool {
   bool full() const { return static_cast<int>(running_.size()) >= jobs_; }
   bool empty() const { return running_.empty(); }
   int running() const { return static_cast<int>(running_.size()); }
+  // The running cells, each with the seconds since its worker started.
+  std::vector<std::pair<const Cell*, double>> Running() const;
 
   // Starts a worker for `cell` with the libraries of these plugins (each
   // library once; their build ids as the runner's discovery found them).

@@ -164,9 +164,7 @@ class Newton final : public SolverBase {
     PluginMeta m;
     m.name = "newton";
     m.version = "1.0";
-    m.backend_version = "Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
-                        std::to_string(EIGEN_MAJOR_VERSION) + "." +
-                        std::to_string(EIGEN_MINOR_VERSION) + " SimplicialLDLT";
+    m.backend_version = "Eigen " TRAJBENCH_EIGEN_VERSION " SimplicialLDLT";
     m.description =
         "Newton's method with Armijo line search and a regularized exact "
         "(or Gauss-Newton) Hessian; bounds by projected Newton, "

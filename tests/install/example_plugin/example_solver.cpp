@@ -64,9 +64,7 @@ class ExampleInteriorPoint final : public tb::SolverBase {
     tb::PluginMeta m;
     m.name = "example-interior-point";
     m.version = "0.1";
-    m.backend_version = "Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
-                        std::to_string(EIGEN_MAJOR_VERSION) + "." +
-                        std::to_string(EIGEN_MINOR_VERSION) + " PartialPivLU";
+    m.backend_version = "Eigen " TRAJBENCH_EIGEN_VERSION " PartialPivLU";
     m.description =
         "example: dense primal-dual interior point, filter line search "
         "(not for production: O((n + m)^3) per iteration)";
