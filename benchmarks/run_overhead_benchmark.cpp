@@ -17,8 +17,9 @@
 // library read in a child of its own, as the first command pays).
 //
 // Beside them, the floor every process of this executable pays
-// (BM_ProcessFloor), and the suite runner's cost per cell, with Ipopt and
-// with a solver that loads no library of its own (BM_WorkerOverhead).
+// (BM_ProcessFloor), and the suite runner's cost per cell (a worker forked
+// from the runner), with Ipopt and with a solver that loads no library of
+// its own (BM_WorkerOverhead).
 //
 //   build/bin/trajbench_run_overhead_benchmark --benchmark_repetitions=5
 #include <benchmark/benchmark.h>

@@ -69,4 +69,8 @@ target_include_directories(trajbench_host PRIVATE
 add_executable(trajbench cli/main.cpp cli/harness_cli.cpp)
 target_link_libraries(trajbench PRIVATE trajbench_host trajbench_warnings
                       fmt::fmt CLI11::CLI11)
+# Every symbol bound when the executable starts, not on first call: a
+# suite's workers are forked from the runner (host/worker.h) and would each
+# bind again what they call, at the cost of a symbol lookup apiece.
+target_link_options(trajbench PRIVATE "LINKER:-z,now")
 install(TARGETS trajbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

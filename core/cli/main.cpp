@@ -203,12 +203,6 @@ int CheckLibrary(const std::string& path, const Registry& registry,
 }  // namespace
 
 int main(int argc, char** argv) {
-  // A suite's worker (`trajbench worker`, started by the runner for every
-  // cell, worker.h): before the command line is built, which costs every
-  // cell about 0.5 ms (results/benchmarks.md).
-  if (argc == 2 && std::string_view(argv[1]) == "worker") {
-    return trajbench::host::WorkerMain();
-  }
   CLI::App app{"trajbench: a benchmark harness for trajectory optimization"};
   app.require_subcommand(1);
   std::vector<std::string> plugin_dirs;

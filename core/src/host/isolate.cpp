@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include "host/loader.h"
 #include "trajbench/numbers.h"
@@ -41,6 +46,27 @@ void WriteLine(int fd, char tag, const std::string& text) {
 }
 
 }  // namespace
+
+void ExitForkedChild(int code) {
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_do_leak_check();
+#endif
+  _exit(code);
+}
+
+void CloseDescriptorsFrom(int first) {
+  if (close_range(static_cast<unsigned>(first), ~0U, 0) == 0) return;
+  // Linux before 5.9.
+  rlimit lim{};
+  const long last =
+      getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY
+          ? static_cast<long>(lim.rlim_cur)
+          : 65536;
+  for (long fd = first; fd < last; ++fd) close(static_cast<int>(fd));
+}
 
 double IsolationTimeout() {
   if (const char* env = std::getenv("TRAJBENCH_LOAD_TIMEOUT")) {
@@ -86,10 +112,7 @@ nlohmann::json RunIsolated(const std::function<nlohmann::json()>& body,
     WriteLine(
         fds[1], '=',
         answer.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-    std::fflush(nullptr);
-    std::cout.flush();
-    // No exit handlers: they belong to the parent's state.
-    _exit(0);
+    ExitForkedChild(0);
   }
   setpgid(pid, pid);
   close(fds[1]);

@@ -3,7 +3,8 @@
 // suite) runs in a forked child process: a library that crashes, hangs or
 // exits there is an error with its reason, and the calling process goes on.
 //
-// Not thread-safe: call from a single-threaded process (fork).
+// Not thread-safe: call from a single-threaded process (fork). A suite's
+// workers are forked the same way (worker.h).
 #ifndef TRAJBENCH_HOST_ISOLATE_H_
 #define TRAJBENCH_HOST_ISOLATE_H_
 
@@ -33,6 +34,16 @@ double IsolationTimeout();
 // if the child gives no answer. `timeout_seconds` counts wall time.
 nlohmann::json RunIsolated(const std::function<nlohmann::json()>& body,
                            double timeout_seconds);
+
+// In a child forked without exec (RunIsolated's, a suite's worker): ends
+// it with `code` once its buffered output is written, without the exit
+// handlers and static destructors that belong to the parent's state. Under
+// AddressSanitizer it first checks for leaks, as a process's exit does.
+[[noreturn]] void ExitForkedChild(int code);
+
+// Closes every file descriptor >= `first`: in a forked child, what the
+// parent had open (close_range(2), or one by one where it is missing).
+void CloseDescriptorsFrom(int first);
 
 // In a child of RunIsolated: tells the parent what the child is about to
 // do, so that a crash or hang names it. Elsewhere: does nothing.

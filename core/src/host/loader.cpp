@@ -37,12 +37,12 @@ class Library {
 
 namespace {
 
-std::vector<std::string> Split(const std::string& s, char sep) {
+std::vector<std::string> Split(std::string_view s, char sep) {
   std::vector<std::string> out;
-  std::string item;
-  std::istringstream in(s);
-  while (std::getline(in, item, sep)) {
-    if (!item.empty()) out.push_back(item);
+  while (!s.empty()) {
+    const size_t end = std::min(s.find(sep), s.size());
+    if (end > 0) out.emplace_back(s.substr(0, end));
+    s.remove_prefix(std::min(end + 1, s.size()));
   }
   return out;
 }

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "host/loader.h"
 #include "trajbench/plugin.h"
@@ -108,20 +109,30 @@ const std::vector<std::string>& ThreadVariables() {
 
 void PinLinearAlgebraThreads(int threads) {
   const std::string n = std::to_string(threads < 1 ? 1 : threads);
-  for (const std::string& v : ThreadVariables())
-    setenv(v.c_str(), n.c_str(), 1);
+  for (const std::string& v : ThreadVariables()) {
+    // Already so (the runner pins its suite's count once, for every worker
+    // it forks): the environment is left as it is.
+    const char* now = std::getenv(v.c_str());
+    if (now == nullptr || n != now) setenv(v.c_str(), n.c_str(), 1);
+  }
 }
 
 nlohmann::json LinearAlgebra() {
-  // /proc/self/maps lists every file the loader mapped; a library appears
-  // once per segment, so collect the distinct resolved paths.
+  // The loader's own list of the objects it mapped (the executable, its
+  // libraries and those dlopen added, each once), without reading and
+  // parsing /proc/self/maps, which costs a run about 0.5 ms here.
+  std::vector<std::string> loaded;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* data) {
+        if (info->dlpi_name != nullptr && info->dlpi_name[0] != '\0') {
+          static_cast<std::vector<std::string>*>(data)->push_back(
+              info->dlpi_name);
+        }
+        return 0;
+      },
+      &loaded);
   std::set<std::string> blas, lapack;
-  std::ifstream maps("/proc/self/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    const auto slash = line.find('/');
-    if (slash == std::string::npos) continue;
-    const std::string path = line.substr(slash);
+  for (const std::string& path : loaded) {
     const std::string name = std::filesystem::path(path).filename().string();
     const bool is_blas = name.find("blas") != std::string::npos ||
                          name.find("libmkl") != std::string::npos ||

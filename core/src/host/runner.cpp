@@ -16,6 +16,7 @@
 #include <map>
 #include <set>
 
+#include "host/provenance.h"
 #include "host/store.h"
 #include "host/suite.h"
 #include "host/verdict.h"
@@ -211,7 +212,11 @@ int RunSuite(const RunOptions& opt) {
     double last_line = 0;
     double worker_seconds = 0;  // Wall time of the finished workers.
     size_t timed = 0;           // Finished workers (skips are not).
-    WorkerPool pool(SelfExecutable(), jobs, opt.trajectories);
+    // The suite's BLAS and OpenMP thread count (limits.threads), set once
+    // here, where no library reads it: each worker forked from this process
+    // finds its environment as it needs it (PinLinearAlgebraThreads).
+    if (!todo.empty()) PinLinearAlgebraThreads(todo.front().threads);
+    WorkerPool pool(jobs, opt.trajectories);
     auto progress = [&](bool final) {
       const double t = elapsed();
       const auto running = pool.Running();

@@ -23,6 +23,7 @@
 #include <set>
 #include <sstream>
 
+#include "host/isolate.h"
 #include "host/provenance.h"
 #include "host/verdict.h"
 
@@ -129,13 +130,6 @@ bool StoppedFromOutside(int signal) {
          signal == SIGKILL;
 }
 
-std::string SelfExecutable() {
-  char buf[4096];
-  ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "trajbench";
-  return std::string(buf, n);
-}
-
 namespace {
 
 // The live children of this process. Linux lists each thread's children
@@ -206,35 +200,29 @@ int DivertStdout() {
   return saved;
 }
 
-int WorkerMain() {
+int ServeCell(const Cell& cell, const std::vector<const PluginRecord*>& plugins,
+              bool trajectory, int result_fd) {
   std::set_new_handler(OutOfMemory);
   CatchAllocationCrashes();
   // What a plugin starts and abandons (a daemon, setsid() included)
   // becomes this worker's child, and is killed when the run ends.
   BecomeSubreaper();
-  // The result channel, moved to a close-on-exec descriptor out of the
-  // plugins' way: what they start does not inherit it.
-  const int result_fd = fcntl(kResultFd, F_DUPFD_CLOEXEC, 10);
-  if (result_fd < 0) {
-    std::cerr << "trajbench worker: no result channel on file descriptor "
-              << kResultFd << " (workers are started by trajbench run)\n";
-    return 2;
-  }
-  close(kResultFd);
   nlohmann::json out;
   try {
-    nlohmann::json request = nlohmann::json::parse(std::cin);
-    Cell cell = Cell::FromJson(request.at("cell"));
     // Before any plugin library loads: BLAS and OpenMP read their thread
     // counts when they are loaded. Threaded OpenBLAS, Debian's default once
     // it is installed, also allocates per-thread buffers that a small
     // RLIMIT_AS cannot hold.
     PinLinearAlgebraThreads(cell.threads);
     Registry registry;
-    for (const auto& lib : request.at("libraries")) {
-      const Registry::KnownBuild known{lib.at("signature").get<std::string>(),
-                                       lib.at("build_id").get<std::string>()};
-      registry.LoadLibrary(lib.at("path").get<std::string>(), &known);
+    std::vector<std::string> paths;
+    for (const PluginRecord* p : plugins) {
+      if (std::find(paths.begin(), paths.end(), p->path) != paths.end()) {
+        continue;
+      }
+      paths.push_back(p->path);
+      const Registry::KnownBuild known{p->file_signature, p->build_id};
+      registry.LoadLibrary(p->path, &known);
     }
     bool no_room = false;
     for (const auto& f : registry.failures()) {
@@ -248,9 +236,7 @@ int WorkerMain() {
     RunResult result = RunOne(registry, cell.ToRunSpec());
     // The record alone: the runner keeps the provenance per experiment.
     RunRecord record = MakeRecord(result);
-    if (request.value("trajectory", false)) {
-      record.trajectory = TrajectoryJson(result);
-    }
+    if (trajectory) record.trajectory = TrajectoryJson(result);
     out = RecordToJson(record, {FieldOrigin::kSpec, FieldOrigin::kRun});
   } catch (const UsageError& e) {
     out = Failure("error", e.what());
@@ -259,7 +245,8 @@ int WorkerMain() {
   } catch (const std::exception& e) {
     out = Failure("error", std::string("worker: ") + e.what());
   }
-  KillOrphans({});
+  // What the plugins left running is this subreaper's; when it exits, the
+  // runner inherits and kills it (WorkerPool::Wait).
   if (!WriteAll(result_fd, out.dump() + "\n")) {
     std::cerr << "trajbench worker: cannot write the result: "
               << std::strerror(errno) << "\n";
@@ -269,10 +256,8 @@ int WorkerMain() {
   return 0;
 }
 
-WorkerPool::WorkerPool(std::string executable, int jobs, bool store_trajectory)
-    : executable_(std::move(executable)),
-      jobs_(jobs < 1 ? 1 : jobs),
-      store_trajectory_(store_trajectory) {
+WorkerPool::WorkerPool(int jobs, bool store_trajectory)
+    : jobs_(jobs < 1 ? 1 : jobs), store_trajectory_(store_trajectory) {
   // A worker killed at its time limit leaves its descendants to the
   // nearest subreaper: this pool, which kills them (Wait).
   BecomeSubreaper();
@@ -282,25 +267,17 @@ WorkerPool::~WorkerPool() { KillAll(); }
 
 void WorkerPool::Start(const Cell& cell,
                        const std::vector<const PluginRecord*>& plugins) {
-  nlohmann::json libraries = nlohmann::json::array();
-  std::vector<std::string> paths;
-  for (const PluginRecord* p : plugins) {
-    if (std::find(paths.begin(), paths.end(), p->path) != paths.end()) {
-      continue;
-    }
-    paths.push_back(p->path);
-    libraries.push_back({{"path", p->path},
-                         {"signature", p->file_signature},
-                         {"build_id", p->build_id}});
-  }
-  int in[2], out[2], err[2], res[2];
-  if (pipe2(in, O_CLOEXEC) != 0 || pipe2(out, O_CLOEXEC) != 0 ||
-      pipe2(err, O_CLOEXEC) != 0 || pipe2(res, O_CLOEXEC) != 0) {
+  int out[2], err[2], res[2];
+  if (pipe2(out, O_CLOEXEC) != 0 || pipe2(err, O_CLOEXEC) != 0 ||
+      pipe2(res, O_CLOEXEC) != 0) {
     throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   }
-  std::string exe = executable_;
   const pid_t parent = getpid();
-  pid_t pid = fork();
+  // Buffered output would be written twice, by the worker too.
+  std::fflush(nullptr);
+  std::cout.flush();
+  const Clock::time_point started = Clock::now();  // The fork is the start.
+  const pid_t pid = fork();
   if (pid < 0)
     throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
@@ -312,39 +289,32 @@ void WorkerPool::Start(const Cell& cell,
     // chance to clean up), nobody enforces the time limit any more.
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) _exit(127);
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    signal(SIGPIPE, SIG_DFL);
-    signal(SIGXFSZ, SIG_DFL);
-    dup2(in[0], 0);
+    // The runner's handlers (its stop flag) are not the worker's.
+    for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGPIPE, SIGXFSZ}) {
+      signal(sig, SIG_DFL);
+    }
+    const int null = open("/dev/null", O_RDONLY);
+    if (null >= 0) dup2(null, 0);
     dup2(out[1], 1);
     dup2(err[1], 2);
-    dup2(res[1], kResultFd);  // dup2 clears close-on-exec on the copy.
+    dup2(res[1], kResultFd);
+    // Nothing else of the runner's (the store's database, the other
+    // workers' pipes) stays open in the worker, and the result channel is
+    // not inherited by what the plugins start.
+    CloseDescriptorsFrom(kResultFd + 1);
+    fcntl(kResultFd, F_SETFD, FD_CLOEXEC);
     if (cell.memory_limit_mb > 0 && kAddressSpaceLimitable) {
       rlimit lim;
       lim.rlim_cur = lim.rlim_max =
           static_cast<rlim_t>(cell.memory_limit_mb * 1024.0 * 1024.0);
       setrlimit(RLIMIT_AS, &lim);
     }
-    char arg0[] = "trajbench";
-    char arg1[] = "worker";
-    char* argv[] = {arg0, arg1, nullptr};
-    execv(exe.c_str(), argv);
-    _exit(127);
+    ExitForkedChild(ServeCell(cell, plugins, store_trajectory_, kResultFd));
   }
   setpgid(pid, pid);  // Also from the parent: no race with kill(-pid).
-  close(in[0]);
   close(out[1]);
   close(err[1]);
   close(res[1]);
-  nlohmann::json request = {{"cell", cell.ToJson()},
-                            {"libraries", libraries},
-                            {"trajectory", store_trajectory_}};
-  std::string text = request.dump() + "\n";
-  // Small (a few kB): fits the pipe buffer, so this does not block. A worker
-  // that died at once gives EPIPE, which Finish reports.
-  WriteAll(in[1], text);
-  close(in[1]);
   fcntl(out[0], F_SETFL, O_NONBLOCK);
   fcntl(err[0], F_SETFL, O_NONBLOCK);
   fcntl(res[0], F_SETFL, O_NONBLOCK);
@@ -358,7 +328,7 @@ void WorkerPool::Start(const Cell& cell,
   // pipes. Without it, the end of a worker whose pipes had closed was seen
   // only on the next round, up to 250 ms later (2 of every 10 cells here).
   c.pid_fd = static_cast<int>(syscall(SYS_pidfd_open, pid, 0));
-  c.start = Clock::now();
+  c.start = started;
   c.deadline = c.start + std::chrono::duration_cast<Clock::duration>(
                              std::chrono::duration<double>(cell.time_limit));
   running_.push_back(std::move(c));
@@ -453,13 +423,15 @@ std::vector<Outcome> WorkerPool::Wait(double seconds) {
     rusage usage{};
     pid_t r = wait4(c.pid, &status, WNOHANG, &usage);
     if (r == c.pid) {
+      // The worker's end, before its output is read and parsed here.
+      const Clock::time_point ended = Clock::now();
       // Whatever the worker left in its pipes is there now; stragglers it
       // started are killed so that nothing holds the pipes open.
       kill(-c.pid, SIGKILL);
       if (c.out_fd >= 0) Drain(c.out_fd, &c.out);
       if (c.err_fd >= 0) Drain(c.err_fd, &c.err);
       if (c.res_fd >= 0) Drain(c.res_fd, &c.res);
-      done.push_back(Finish(c, status, usage));
+      done.push_back(Finish(c, status, usage, ended));
       for (int fd : {c.out_fd, c.err_fd, c.res_fd, c.pid_fd}) {
         if (fd >= 0) close(fd);
       }
@@ -482,14 +454,15 @@ int Outcome::Signal() const {
   return s.is_number_integer() ? s.get<int>() : 0;
 }
 
-Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage) {
+Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage,
+                           Clock::time_point ended) {
   Outcome o;
   o.cell = c.cell;
   o.record = Account(c, status);
   SetCellFields(c.cell, &o.record);
   RunRecord& r = o.record;
   r.Set(Field::wall_time,
-        std::chrono::duration<double>(Clock::now() - c.start).count());
+        std::chrono::duration<double>(ended - c.start).count());
   auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
   r.Set(Field::cpu_time, seconds(usage.ru_utime) + seconds(usage.ru_stime));
   r.Set(Field::stderr_tail, Tail(c.err));
@@ -545,8 +518,7 @@ RunRecord WorkerPool::Account(const Child& c, int status) {
     }
   }
   return FailureRecord(
-      "error", fmt::format("the worker exited with code {}{}", exit_code,
-                           exit_code == 127 ? " (cannot execute)" : ""));
+      "error", fmt::format("the worker exited with code {}", exit_code));
 }
 
 void WorkerPool::KillAll() {

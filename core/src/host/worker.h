@@ -1,20 +1,26 @@
-// Isolated runs: every cell runs in its own child process, the same
-// executable in worker mode (`trajbench worker`, hidden).
+// Isolated runs: every cell runs in its own child process, forked from the
+// runner without exec, as RunIsolated's children are (isolate.h).
 //
-// Protocol. The parent writes one JSON object to the worker's stdin:
-//   {"cell": Cell::ToJson(), "libraries": [plugin library paths],
-//    "trajectory": true}
-// The worker pins the BLAS and OpenMP threads to the cell's `threads`, loads
-// exactly those libraries, runs RunOne and writes ToJson(result) (plus
-// "trajectory": knots, states, controls) to its result channel, file
-// descriptor kResultFd, never to stdout: stdout and stderr belong to the
-// plugins and are kept as bounded tails. A worker that ends without writing
-// its result (a plugin that calls exit) is an error, whatever it printed.
-// The parent enforces the wall-time limit (SIGTERM to the worker's process
-// group, then SIGKILL after the grace period); the child sets RLIMIT_AS to
-// the memory limit before exec. Whatever happens to the worker becomes a
-// result: a signal is `crashed`, the limit is `timeout`, exhausted memory is
-// `out_of_memory`, with the signal or message and the tail of its stderr.
+// The worker has the cell and its plugins' records in memory (the fork's
+// copy of the runner's): it pins the BLAS and OpenMP threads to the cell's
+// `threads`, loads exactly those plugin libraries (no plugin code runs in
+// the runner, so none is loaded before the pin), runs RunOne and writes the
+// run record as one JSON line (RecordToJson of the spec and run fields, plus
+// "trajectory": knots, states, controls when asked) to its result channel,
+// file descriptor kResultFd, never to stdout: stdout and stderr belong to
+// the plugins and are kept as bounded tails; stdin is /dev/null. A worker
+// that ends without writing its result (a plugin that calls exit) is an
+// error, whatever it printed. The parent enforces the wall-time limit
+// (SIGTERM to the worker's process group, then SIGKILL after the grace
+// period); the child sets RLIMIT_AS to the memory limit before it loads a
+// library. Whatever happens to the worker becomes a result: a signal is
+// `crashed`, the limit is `timeout`, exhausted memory is `out_of_memory`,
+// with the signal or message and the tail of its stderr.
+//
+// Why no exec: an exec'd worker paid the executable's start (the dynamic
+// linker, libstdc++, fmt, yaml-cpp, SQLite, static initialization) and read
+// its request through a pipe, per cell; results/benchmarks.md has the
+// figures.
 #ifndef TRAJBENCH_HOST_WORKER_H_
 #define TRAJBENCH_HOST_WORKER_H_
 
@@ -36,12 +42,14 @@ namespace trajbench::host {
 // The worker's exit code when an allocation fails (its new-handler).
 inline constexpr int kExitOutOfMemory = 86;
 
-// The file descriptor on which a worker receives its result channel.
+// The file descriptor of a worker's result channel.
 inline constexpr int kResultFd = 3;
 
-// The worker side: reads the request on stdin, writes the result on stdout.
-// Returns the process exit code (0 whenever a result was written).
-int WorkerMain();
+// The worker side, in the forked child: runs `cell` with the libraries of
+// `plugins` (each once) and writes its record to `result_fd`. Returns the
+// exit code (0 whenever a result was written).
+int ServeCell(const Cell& cell, const std::vector<const PluginRecord*>& plugins,
+              bool trajectory, int result_fd);
 
 // What became of one cell.
 struct Outcome {
@@ -63,8 +71,8 @@ inline constexpr size_t kStderrTail = 4000;
 // every worker's pipes and deadlines.
 class WorkerPool {
  public:
-  // `executable`: the trajbench binary.
-  WorkerPool(std::string executable, int jobs, bool store_trajectory);
+  // Call from a single-threaded process (fork without exec).
+  WorkerPool(int jobs, bool store_trajectory);
   ~WorkerPool();  // Kills what still runs.
 
   bool full() const { return static_cast<int>(running_.size()) >= jobs_; }
@@ -95,12 +103,12 @@ class WorkerPool {
     bool terminated = false;  // SIGTERM sent at the deadline.
     bool killed = false;      // SIGKILL sent after the grace period.
   };
-  Outcome Finish(Child& child, int wait_status, const rusage& usage);
+  Outcome Finish(Child& child, int wait_status, const rusage& usage,
+                 Clock::time_point ended);
   // The record of what the worker said, or of what became of it when it
   // said nothing readable.
   static RunRecord Account(const Child& child, int wait_status);
 
-  std::string executable_;
   int jobs_;
   bool store_trajectory_;
   std::vector<Child> running_;
@@ -112,9 +120,6 @@ class WorkerPool {
 // recorded as crashed by SIGHUP, SIGINT or SIGTERM are not results either
 // (Store::RecordedKeys leaves them to --resume).
 bool StoppedFromOutside(int signal);
-
-// The path of the running executable (/proc/self/exe).
-std::string SelfExecutable();
 
 // Points this process's stdout at its stderr, so that whatever plugins
 // print cannot mix with a machine-readable output, and returns a descriptor
