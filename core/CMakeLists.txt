@@ -4,6 +4,7 @@
 add_library(trajbench_sdk STATIC
   src/sdk/derivative_check.cpp
   src/sdk/kkt.cpp
+  src/sdk/lagrange.cpp
   src/sdk/numbers.cpp
   src/sdk/options.cpp
   src/sdk/problem.cpp

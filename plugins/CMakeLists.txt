@@ -1,5 +1,6 @@
 add_subdirectory(transcriptions/common)
 add_subdirectory(transcriptions/hermite_simpson)
+add_subdirectory(transcriptions/orthogonal_collocation)
 add_subdirectory(transcriptions/direct_transcription)
 add_subdirectory(transcriptions/multiple_shooting)
 add_subdirectory(transcriptions/single_shooting)

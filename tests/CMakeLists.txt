@@ -65,6 +65,7 @@ add_executable(trajbench_tests
   point_hessian_test.cpp
   problem_model_test.cpp
   hermite_simpson_test.cpp
+  orthogonal_points_test.cpp
   loader_test.cpp
   options_test.cpp
   trajectory_test.cpp
@@ -81,7 +82,7 @@ add_executable(trajbench_tests
   integrator_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
-                      trajbench_warnings GTest::gtest_main)
+                      trajbench_collocation trajbench_warnings GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"

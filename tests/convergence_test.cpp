@@ -7,8 +7,15 @@
 // Hermite-Simpson too: substituting x_c = (x_k + x_{k+1})/2 + h/8 (f_k -
 // f_{k+1}) eliminates exactly the separated form's midpoint rows, so both
 // NLPs have the same solutions (state bounds and path constraints at the
-// midpoints included) and the same discrete adjoint. The orders are
-// computed from the errors; no error is asserted.
+// midpoints included) and the same discrete adjoint. Orthogonal
+// collocation with p points per interval: the error at the interval ends
+// falls as h^(2p - 1) (Radau) and h^(2p) (Gauss), at the collocated points
+// inside as h^(p + 1) (the stage order of a collocation method plus one;
+// Hairer, Norsett and Wanner 1993, section II.7), so the error over all
+// points falls as h^min(2p - 1, p + 1) and h^min(2p, p + 1). The orders are
+// computed from the errors; no error is asserted. In the degree, on a
+// problem with an analytic solution, pseudospectral collocation converges
+// exponentially (Garg et al. 2010): asserted below for every scheme.
 #include "host/convergence.h"
 
 #include <cmath>
@@ -20,7 +27,7 @@ namespace {
 
 struct Expected {
   std::string transcription;
-  std::string option;  // plugin.key=value, or empty.
+  std::vector<std::string> options;  // plugin.key=value each.
   double order, tolerance;
 };
 
@@ -32,7 +39,7 @@ TEST_P(ConvergenceOrder, MatchesTheory) {
   spec.problem.name = "lqr-scalar";
   spec.transcription.name = e.transcription;
   spec.solver.name = "ipopt";
-  if (!e.option.empty()) host::AddOption(e.option, &spec);
+  for (const std::string& o : e.options) host::AddOption(o, &spec);
   // Tight enough that the solver does not limit the error at N = 80.
   spec.settings.optimality_tolerance = 1e-12;
   spec.settings.feasibility_tolerance = 1e-12;
@@ -53,24 +60,88 @@ TEST_P(ConvergenceOrder, MatchesTheory) {
 
 INSTANTIATE_TEST_SUITE_P(
     Lqr, ConvergenceOrder,
-    ::testing::Values(
-        Expected{"direct-transcription",
-                 "direct-transcription.rule=euler-forward", 1, 0.2},
-        Expected{"direct-transcription",
-                 "direct-transcription.rule=euler-backward", 1, 0.2},
-        Expected{"direct-transcription", "direct-transcription.rule=trapezoid",
-                 2, 0.2},
-        Expected{"direct-transcription", "direct-transcription.rule=midpoint",
-                 2, 0.2},
-        Expected{"hermite-simpson", "", 4, 0.3},
-        Expected{"hermite-simpson", "hermite-simpson.form=compressed", 4, 0.3}),
+    ::testing::Values(Expected{"direct-transcription",
+                               {"direct-transcription.rule=euler-forward"},
+                               1,
+                               0.2},
+                      Expected{"direct-transcription",
+                               {"direct-transcription.rule=euler-backward"},
+                               1,
+                               0.2},
+                      Expected{"direct-transcription",
+                               {"direct-transcription.rule=trapezoid"},
+                               2,
+                               0.2},
+                      Expected{"direct-transcription",
+                               {"direct-transcription.rule=midpoint"},
+                               2,
+                               0.2},
+                      Expected{"hermite-simpson", {}, 4, 0.3},
+                      Expected{"hermite-simpson",
+                               {"hermite-simpson.form=compressed"},
+                               4,
+                               0.3},
+                      Expected{"orthogonal-collocation",
+                               {"orthogonal-collocation.scheme=radau",
+                                "orthogonal-collocation.degree=2"},
+                               3,
+                               0.3},
+                      Expected{"orthogonal-collocation",
+                               {"orthogonal-collocation.scheme=radau",
+                                "orthogonal-collocation.degree=3"},
+                               4,
+                               0.3},
+                      Expected{"orthogonal-collocation",
+                               {"orthogonal-collocation.scheme=gauss",
+                                "orthogonal-collocation.degree=1"},
+                               2,
+                               0.2},
+                      Expected{"orthogonal-collocation",
+                               {"orthogonal-collocation.scheme=gauss",
+                                "orthogonal-collocation.degree=3"},
+                               4,
+                               0.3}),
     [](const auto& info) {
-      std::string n = info.param.transcription + "_" + info.param.option;
+      std::string n = info.param.transcription;
+      for (const std::string& o : info.param.options) n += "_" + o;
       for (char& c : n) {
         if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
       }
       return n;
     });
+
+// On one interval, every two degrees cut the error at least a hundredfold
+// until it reaches rounding (about 1e-3 at degree 2, below 1e-13 at degree
+// 10 on the scalar LQR): faster than any power of the degree.
+class SpectralConvergence : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SpectralConvergence, InTheDegree) {
+  std::vector<double> errors;
+  for (int p : {2, 4, 6, 8, 10}) {
+    host::RunSpec spec;
+    spec.problem.name = "lqr-scalar";
+    spec.transcription.name = "orthogonal-collocation";
+    spec.solver.name = "ipopt";
+    host::AddOption("orthogonal-collocation.scheme=" + GetParam(), &spec);
+    host::AddOption("orthogonal-collocation.degree=" + std::to_string(p),
+                    &spec);
+    spec.settings.optimality_tolerance = 1e-12;
+    spec.settings.feasibility_tolerance = 1e-12;
+    host::ConvergenceStudy s =
+        host::RunConvergence(testing::BuildRegistry(), spec, {1});
+    ASSERT_EQ(s.runs[0].status, SolveStatus::kSolved)
+        << "degree " << p << ": " << s.runs[0].native_message;
+    errors.push_back(s.errors[0]);
+  }
+  for (size_t i = 0; i + 2 < errors.size(); ++i) {
+    EXPECT_LT(errors[i + 1], errors[i] / 100)
+        << "degree " << 2 * (i + 1) << " to " << 2 * (i + 2);
+  }
+  EXPECT_LT(errors.back(), 1e-13);
+}
+
+INSTANTIATE_TEST_SUITE_P(OrthogonalCollocation, SpectralConvergence,
+                         ::testing::Values("radau", "lobatto", "gauss"));
 
 }  // namespace
 }  // namespace trajbench

@@ -147,11 +147,11 @@ python3 - "$work/default.db" <<'PY'
 import sqlite3, sys
 rows = sqlite3.connect(sys.argv[1]).execute(
     "SELECT transcription, status, success, objective FROM runs").fetchall()
-assert len(rows) == 4, rows  # every transcription of the tree
+assert len(rows) == 5, rows  # every transcription of the tree
 for t, status, success, objective in rows:
     # The harness's verdict, and the optimum 12 to the discretization error
-    # at the set's N = 20: exact for the cubic-state schemes, 12.117 by the
-    # trapezoidal rule (O(h^2)).
+    # at the set's N = 20: exact for the cubic and higher-degree state
+    # schemes, 12.117 by the trapezoidal rule (O(h^2)).
     assert status == "solved" and success == 1, (t, status, success)
     assert abs(objective - 12) < 0.02 * 12, (t, objective)
 print("ok: installed suite from share/trajbench:", sorted(r[0] for r in rows))

@@ -15,6 +15,7 @@
 #include "host/conformance.h"
 #include "test_util.h"
 #include "trajbench/derivative_check.h"
+#include "trajbench/lagrange.h"
 #include "trajbench/stage_view.h"
 
 // Every heap allocation of the process goes through malloc (operator new,
@@ -216,6 +217,81 @@ class TranscriptionConformance : public ::testing::TestWithParam<Case> {
       }
     }
     return z;
+  }
+
+  // Orthogonal collocation: at a collocated point t_i of interval k (a
+  // constraint time), the Lagrange state's slope is sum_j l_j'(t_i) x_j =
+  // (2 / h_k) sum_j D_ij x_j, so x'(t_i) - f_i = (2 / h_k) D_r for the
+  // point's defect row D_r = sum_j D_ij x_j - (h_k / 2) f_i; interval k's
+  // rows lead stage k in the order of its collocated points. A Lobatto
+  // interval's last point is the next interval's first, where the
+  // trajectory's slope is the next polynomial's: checked there.
+  void ExpectCollocatedDefects(bool gauss) {
+    const ProblemInfo& info = problem_->info();
+    const int nx = info.nx(), nu = info.nu(), w = nx + nu;
+    std::mt19937 rng(11);
+    std::vector<double> z = RandomPoint(rng);
+    Trajectory tr;
+    ASSERT_EQ(nlp_->ToTrajectory(z.data(), &tr), EvalStatus::kOk)
+        << nlp_->last_error();
+    if (gauss) {
+      // Put every interval's end state, which the quadrature row fixes, on
+      // the degree-p polynomial through the others (where the quadrature
+      // row holds it is there), so that the interpolant through all of the
+      // interval's knots is that polynomial.
+      const int N = static_cast<int>(tr.segment_start.size());
+      for (int k = 0; k < N; ++k) {
+        const int first = tr.segment_start[k];
+        const int last = tr.SegmentEnd(k);
+        const int n = last - first;
+        std::vector<double> wb(n), l(n);
+        BarycentricWeights(&tr.t[first], n, wb.data());
+        LagrangeBasis(&tr.t[first], wb.data(), n, tr.t[last], l.data(),
+                      nullptr);
+        for (int i = 0; i < nx; ++i) {
+          double v = 0;
+          for (int j = 0; j < n; ++j) v += l[j] * z[(first + j) * w + i];
+          z[last * w + i] = v;
+        }
+        ASSERT_EQ(nlp_->ToTrajectory(z.data(), &tr), EvalStatus::kOk);
+      }
+    }
+    ASSERT_EQ(tr.Validate(), "");
+    ASSERT_EQ(static_cast<int>(tr.segment_start.size()), grid_.intervals());
+    std::vector<double> g(nlp_->dims().m);
+    ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
+    StageView view;
+    ASSERT_TRUE(nlp_->Stages(&view));
+    std::vector<double> x(nx), xd(nx), u(nu), f(nx);
+    int checked = 0;
+    for (int k = 0; k < grid_.intervals(); ++k) {
+      const int first = tr.segment_start[k];
+      const int last = tr.SegmentEnd(k);
+      const double h = tr.t[last] - tr.t[first];
+      int block = 0;
+      for (int j = first; j <= last; ++j) {
+        const double t = tr.t[j];
+        if (std::find(tr.constraint_times.begin(), tr.constraint_times.end(),
+                      t) == tr.constraint_times.end()) {
+          continue;
+        }
+        const int row = view.row_begin[k] + nx * block++;
+        if (j == last && k + 1 < grid_.intervals()) continue;
+        tr.State(t, x.data());
+        tr.StateRate(t, xd.data());
+        tr.Control(t, u.data());
+        ASSERT_EQ(problem_->Dynamics(t, x.data(), u.data(), f.data(), nullptr),
+                  EvalStatus::kOk);
+        for (int i = 0; i < nx; ++i) {
+          const double expected = 2 * g[row + i] / h;
+          EXPECT_NEAR(xd[i] - f[i], expected,
+                      1e-9 * std::max(1.0, std::abs(expected)))
+              << "interval " << k << ", knot " << j << ", state " << i;
+        }
+        ++checked;
+      }
+    }
+    EXPECT_GE(checked, grid_.intervals());
   }
 
   std::shared_ptr<const Problem> problem_;
@@ -457,6 +533,13 @@ TEST_P(TranscriptionConformance, TrajectoryDefectIsTheNlpDefect) {
     if (k == "form") form = v;
   }
   const bool separated = name == "hermite-simpson" && form != "compressed";
+  if (name == "orthogonal-collocation") {
+    std::string scheme = "radau";
+    for (const auto& [k, v] : c.variant.options) {
+      if (k == "scheme") scheme = v;
+    }
+    return ExpectCollocatedDefects(scheme == "gauss");
+  }
   if (name == "hermite-simpson") {
     factor = 1.5;
   } else if (name == "direct-transcription") {

@@ -28,6 +28,11 @@ enum class StateInterpolation {
   // Continuous; where the trapezoidal defect vanishes it equals Kelly 2017
   // eq. (4.10), the trapezoidal rule's interpolant. Needs `xdot`.
   kQuadratic,
+  // Piecewise Lagrange: on each segment (segment_start), the polynomial
+  // through the states at all of the segment's knots (orthogonal
+  // collocation's state polynomial, of degree knots - 1); x' is its
+  // derivative.
+  kLagrange,
 };
 
 enum class ControlInterpolation {
@@ -36,6 +41,12 @@ enum class ControlInterpolation {
   // Quadratic through u_k, u_mid_k (at t_k + h/2) and u_{k+1}, as in
   // Hermite-Simpson (Kelly 2017 eq. 4.16). Needs `u_mid`.
   kQuadraticMidpoint,
+  // Piecewise Lagrange over the segments (segment_start): on each, the
+  // polynomial through the controls at the segment's knots, its first knot
+  // only if lagrange_control_first, its last only if lagrange_control_last
+  // (a scheme's points without a control, such as Radau's end); at the
+  // others the control is the polynomial's value.
+  kLagrange,
 };
 
 std::string_view StateInterpolationName(StateInterpolation s);
@@ -69,6 +80,15 @@ struct Trajectory {
   // Methods that impose the dynamics at the right end of an interval
   // (backward Euler, trapezoid) set it.
   bool left_limits = false;
+  // kLagrange (state or control): the knot at which each segment starts,
+  // increasing from 0; segment i has the knots segment_start[i] ..
+  // segment_start[i + 1] (the last segment, .. K - 1), so neighbours share
+  // their boundary knot, and at least 2 and at most kMaxSegmentKnots knots.
+  // A time belongs to the last segment that starts at or before it.
+  std::vector<int> segment_start;
+  bool lagrange_control_first = true;
+  bool lagrange_control_last = true;
+  static constexpr int kMaxSegmentKnots = 64;
 
   int num_knots() const { return static_cast<int>(t.size()); }
   double initial_time() const { return t.front(); }
@@ -81,6 +101,10 @@ struct Trajectory {
   // left_limits); times outside [t_0, t_f] map to the first or last
   // interval (the interpolant is extrapolated).
   int Interval(double time) const;
+  // The segment of `time` (kLagrange), with the same extrapolation, and
+  // the last knot of a segment.
+  int Segment(double time) const;
+  int SegmentEnd(int segment) const;
 
   // Evaluate the interpolant at `time`. Outputs have nx (state, rate) and nu
   // (control) entries. Precondition: Validate() is empty.

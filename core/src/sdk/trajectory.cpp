@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "trajbench/lagrange.h"
+
 namespace trajbench {
 
 std::string_view StateInterpolationName(StateInterpolation s) {
@@ -14,6 +16,8 @@ std::string_view StateInterpolationName(StateInterpolation s) {
       return "cubic_hermite";
     case StateInterpolation::kQuadratic:
       return "quadratic";
+    case StateInterpolation::kLagrange:
+      return "lagrange";
   }
   return "unknown";
 }
@@ -26,6 +30,8 @@ std::string_view ControlInterpolationName(ControlInterpolation c) {
       return "linear";
     case ControlInterpolation::kQuadraticMidpoint:
       return "quadratic_midpoint";
+    case ControlInterpolation::kLagrange:
+      return "lagrange";
   }
   return "unknown";
 }
@@ -44,7 +50,8 @@ std::string Trajectory::Validate() const {
     return "x has " + std::to_string(x.size()) + " entries, expected K*nx";
   if (u.size() != k * nu)
     return "u has " + std::to_string(u.size()) + " entries, expected K*nu";
-  bool needs_xdot = state_interpolation != StateInterpolation::kLinear;
+  const bool needs_xdot = state_interpolation != StateInterpolation::kLinear &&
+                          state_interpolation != StateInterpolation::kLagrange;
   if (needs_xdot && xdot.size() != k * nx) {
     return "the state interpolant needs xdot at every knot";
   }
@@ -52,8 +59,84 @@ std::string Trajectory::Validate() const {
       u_mid.size() != (k - 1) * nu) {
     return "the control interpolant needs u_mid for every interval";
   }
+  const bool lagrange_control =
+      control_interpolation == ControlInterpolation::kLagrange;
+  if (state_interpolation == StateInterpolation::kLagrange ||
+      lagrange_control) {
+    if (segment_start.empty() || segment_start.front() != 0) {
+      return "the Lagrange interpolant needs segments starting at knot 0";
+    }
+    for (size_t i = 0; i < segment_start.size(); ++i) {
+      const int first = segment_start[i];
+      const int last = SegmentEnd(static_cast<int>(i));
+      const int knots = last - first + 1;
+      const int nodes = knots - (lagrange_control_first ? 0 : 1) -
+                        (lagrange_control_last ? 0 : 1);
+      if (knots < 2 || knots > kMaxSegmentKnots ||
+          (lagrange_control && nu > 0 && nodes < 1)) {
+        return "Lagrange segment " + std::to_string(i) + " (knots " +
+               std::to_string(first) + " to " + std::to_string(last) +
+               ") needs 2 to " + std::to_string(kMaxSegmentKnots) +
+               " knots, with at least one control node";
+      }
+    }
+  }
   return "";
 }
+
+int Trajectory::SegmentEnd(int segment) const {
+  return segment + 1 < static_cast<int>(segment_start.size())
+             ? segment_start[segment + 1]
+             : num_knots() - 1;
+}
+
+int Trajectory::Segment(double time) const {
+  // The last segment that starts at or before `time`.
+  auto it = std::upper_bound(
+      segment_start.begin() + 1, segment_start.end(), time,
+      [this](double value, int knot) { return value < t[knot]; });
+  return static_cast<int>(it - segment_start.begin()) - 1;
+}
+
+namespace {
+
+// The Lagrange interpolant through values[k * dim ..] at the knots
+// t[first..last] that `node` admits, at `time`, and its time derivative
+// into `dout` if not null. The knots are mapped to [-1, 1] (lagrange.h).
+template <class Node>
+void SegmentLagrange(const std::vector<double>& t, int first, int last,
+                     Node node, const std::vector<double>& values, int dim,
+                     double time, double* out, double* dout) {
+  constexpr int kMax = Trajectory::kMaxSegmentKnots;
+  double xi[kMax], l[kMax], dl[kMax];
+  int knot[kMax];
+  int n = 0;
+  const double a = t[first], b = t[last];
+  const double scale = 2 / (b - a);
+  for (int k = first; k <= last; ++k) {
+    if (!node(k)) continue;
+    xi[n] = -1 + (t[k] - a) * scale;
+    knot[n++] = k;
+  }
+  // The weights of at most 64 nodes, on the stack: no allocation per
+  // evaluation (the re-simulation calls this thousands of times).
+  double w[kMax];
+  BarycentricWeights(xi, n, w);
+  LagrangeBasis(xi, w, n, -1 + (time - a) * scale, l,
+                dout != nullptr ? dl : nullptr);
+  for (int i = 0; i < dim; ++i) {
+    double v = 0, d = 0;
+    for (int j = 0; j < n; ++j) {
+      const double y = values[knot[j] * dim + i];
+      v += l[j] * y;
+      d += dl[j] * y;
+    }
+    if (out != nullptr) out[i] = v;
+    if (dout != nullptr) dout[i] = d * scale;
+  }
+}
+
+}  // namespace
 
 int Trajectory::Interval(double time) const {
   const int last = num_knots() - 2;
@@ -65,6 +148,13 @@ int Trajectory::Interval(double time) const {
 }
 
 void Trajectory::State(double time, double* out) const {
+  if (state_interpolation == StateInterpolation::kLagrange) {
+    const int i = Segment(time);
+    SegmentLagrange(
+        t, segment_start[i], SegmentEnd(i), [](int) { return true; }, x, nx,
+        time, out, nullptr);
+    return;
+  }
   const int k = Interval(time);
   const double h = t[k + 1] - t[k];
   const double s = time - t[k];
@@ -95,10 +185,19 @@ void Trajectory::State(double time, double* out) const {
       }
       return;
     }
+    case StateInterpolation::kLagrange:
+      return;  // Above.
   }
 }
 
 void Trajectory::StateRate(double time, double* out) const {
+  if (state_interpolation == StateInterpolation::kLagrange) {
+    const int i = Segment(time);
+    SegmentLagrange(
+        t, segment_start[i], SegmentEnd(i), [](int) { return true; }, x, nx,
+        time, nullptr, out);
+    return;
+  }
   const int k = Interval(time);
   const double h = t[k + 1] - t[k];
   const double s = time - t[k];
@@ -127,11 +226,26 @@ void Trajectory::StateRate(double time, double* out) const {
       }
       return;
     }
+    case StateInterpolation::kLagrange:
+      return;  // Above.
   }
 }
 
 void Trajectory::Control(double time, double* out) const {
   if (nu == 0) return;
+  if (control_interpolation == ControlInterpolation::kLagrange) {
+    const int i = Segment(time);
+    const int first = segment_start[i], last = SegmentEnd(i);
+    const bool with_first = lagrange_control_first;
+    const bool with_last = lagrange_control_last;
+    SegmentLagrange(
+        t, first, last,
+        [=](int k) {
+          return (k != first || with_first) && (k != last || with_last);
+        },
+        u, nu, time, out, nullptr);
+    return;
+  }
   const int k = Interval(time);
   const double h = t[k + 1] - t[k];
   const double p = (time - t[k]) / h;
@@ -158,6 +272,8 @@ void Trajectory::Control(double time, double* out) const {
         out[j] = l0 * u0[j] + lm * um[j] + l1 * u1[j];
       return;
     }
+    case ControlInterpolation::kLagrange:
+      return;  // Above.
   }
 }
 

@@ -1,5 +1,5 @@
 # The engine shared by the collocation-type transcriptions.
-add_library(trajbench_collocation STATIC collocation_nlp.cpp)
+add_library(trajbench_collocation STATIC collocation_nlp.cpp orthogonal_points.cpp)
 # The integrators of the shooting transcriptions.
 add_library(trajbench_shooting STATIC integrator.cpp)
 set_target_properties(trajbench_shooting PROPERTIES

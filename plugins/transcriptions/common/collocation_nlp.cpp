@@ -183,6 +183,12 @@ CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
     guess.Control(t, &z0_[p * w_ + nx_]);
   }
   if (free_) z0_[t_index_] = guess.final_time();
+  for (int p : layout_.pinned_controls) {
+    for (int j = 0; j < nu_; ++j) {
+      double& u = z0_[p * w_ + nx_ + j];
+      u = std::clamp(u, info_.u_lower[j], info_.u_upper[j]);
+    }
+  }
 }
 
 double CollocationNlp::Span(const double* z) const {
@@ -248,6 +254,11 @@ void CollocationNlp::Bounds(double* zl, double* zu, double* gl,
     for (int j = 0; j < nu_; ++j) {
       zl[p * w_ + nx_ + j] = info_.u_lower[j];
       zu[p * w_ + nx_ + j] = info_.u_upper[j];
+    }
+  }
+  for (int p : layout_.pinned_controls) {
+    for (int j = 0; j < nu_; ++j) {
+      zl[p * w_ + nx_ + j] = zu[p * w_ + nx_ + j] = z0_[p * w_ + nx_ + j];
     }
   }
   if (free_) {

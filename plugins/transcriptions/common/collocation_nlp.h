@@ -65,6 +65,10 @@ struct Layout {
   int num_blocks = 0;
   std::vector<StateTerm> state_terms;
   std::vector<RateTerm> rate_terms;
+  // Points whose control the scheme does not use (no site evaluates it):
+  // fixed, lower bound = upper bound, at the guess's control there clamped
+  // into the control bounds, instead of a free direction of the NLP.
+  std::vector<int> pinned_controls;
 };
 
 // Builds the trajectory of the method from a point z: knot times, the
