@@ -114,6 +114,20 @@ void ExpectSameHistory(const RunRecord& a, const RunRecord& b) {
   }
 }
 
+// One spelling of the reals JSON cannot hold, both ways.
+TEST(RunRecord, RealsThatJsonCannotHold) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(RealToJson(inf), "inf");
+  EXPECT_EQ(RealToJson(-inf), "-inf");
+  EXPECT_TRUE(RealToJson(std::nan("")).is_null());
+  EXPECT_EQ(RealToJson(2.5), 2.5);
+  EXPECT_EQ(RealFromJson("inf"), inf);
+  EXPECT_EQ(RealFromJson("-inf"), -inf);
+  EXPECT_EQ(RealFromJson(3), 3.0);
+  EXPECT_TRUE(std::isnan(RealFromJson(nullptr)));
+  EXPECT_TRUE(std::isnan(RealFromJson("infinity")));
+}
+
 TEST(RunRecord, JsonGivesBackEveryFieldInfinitiesIncluded) {
   const RunRecord r = Sample();
   const nlohmann::json j =

@@ -13,13 +13,23 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 nlohmann::json WriteReal(const nlohmann::json& v) {
-  if (v.is_number_float() && std::isinf(v.get<double>())) {
-    return v.get<double>() > 0 ? "inf" : "-inf";
-  }
-  return v;
+  return v.is_number_float() ? RealToJson(v.get<double>()) : v;
 }
 
 }  // namespace
+
+nlohmann::json RealToJson(double value) {
+  if (std::isnan(value)) return nullptr;
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return value;
+}
+
+double RealFromJson(const nlohmann::json& value) {
+  if (value.is_number()) return value.get<double>();
+  if (value == "inf") return kInf;
+  if (value == "-inf") return -kInf;
+  return NAN;
+}
 
 std::string_view FieldTypeName(FieldType type) {
   switch (type) {
@@ -151,13 +161,9 @@ void RunRecord::Set(Field field, nlohmann::json v) {
       break;
     case FieldType::kReal:
       if (v.is_string()) {
-        if (v == "inf") {
-          v = kInf;
-        } else if (v == "-inf") {
-          v = -kInf;
-        } else {
-          refuse();
-        }
+        const double d = RealFromJson(v);
+        if (std::isnan(d)) refuse();
+        v = d;
       }
       if (!v.is_number()) refuse();
       v = v.get<double>();
@@ -217,12 +223,7 @@ RunRecord RecordFromJson(const nlohmann::json& j) {
   }
   auto h = j.find("history");
   if (h != j.end() && h->is_array()) {
-    auto num = [](const nlohmann::json& v) {
-      if (v.is_number()) return v.get<double>();
-      if (v == "inf") return kInf;
-      if (v == "-inf") return -kInf;
-      return static_cast<double>(NAN);
-    };
+    const auto num = RealFromJson;
     for (const nlohmann::json& row : *h) {
       if (!row.is_array() || row.size() != HistoryColumns().size() ||
           !row[0].is_number_integer()) {

@@ -220,6 +220,14 @@ class RunRecord {
   std::vector<nlohmann::json> values_;
 };
 
+// A real as JSON, which has no infinities: the number, "inf" or "-inf",
+// and null for NaN. The one spelling of infinities in records, the store's
+// reads and the reports.
+nlohmann::json RealToJson(double value);
+// The inverse: a number as it is, "inf" and "-inf" as infinities, NaN for
+// anything else (null included).
+double RealFromJson(const nlohmann::json& value);
+
 // The fields of these origins as one flat JSON object, null included;
 // kReal infinities are written as "inf" and "-inf".
 nlohmann::json FieldsToJson(const RunRecord& record,

@@ -21,11 +21,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double Num(const nlohmann::json& v) {
-  if (v.is_number()) return v.get<double>();
   if (v.is_boolean()) return v.get<bool>() ? 1 : 0;
-  if (v.is_string() && v == "inf") return kInf;
-  if (v.is_string() && v == "-inf") return -kInf;
-  return NAN;
+  return RealFromJson(v);
 }
 
 std::string Str(const nlohmann::json& v) {
@@ -535,7 +532,7 @@ namespace {
 std::string CsvValue(const nlohmann::json& v) {
   if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
   if (v.is_number_float() && std::isinf(v.get<double>())) {
-    return v.get<double>() > 0 ? "inf" : "-inf";
+    return RealToJson(v.get<double>()).get<std::string>();
   }
   return CsvField(Str(v));
 }
@@ -647,17 +644,17 @@ std::string Report(const std::string& db, const std::string& format,
   if (format != "md" && format != "csv" && format != "json" &&
       format != "latex") {
     throw UsageError("unknown format '" + format +
-                             "' (known: md, csv, json, latex)");
+                     "' (known: md, csv, json, latex)");
   }
   if (table != "runs") {
     if (table != "iterations" && table != "trajectories") {
       throw UsageError("unknown table '" + table +
-                               "' (known: runs, iterations, trajectories)");
+                       "' (known: runs, iterations, trajectories)");
     }
     if (format != "csv") {
       throw UsageError("--table " + table +
-                               " is a CSV table: give "
-                               "--format csv");
+                       " is a CSV table: give "
+                       "--format csv");
     }
     return CsvTable(db, table);
   }

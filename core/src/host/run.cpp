@@ -86,12 +86,6 @@ class TimedNlp final : public Nlp {
   EvalCounts* counts_;
 };
 
-nlohmann::json Num(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
 std::string Describe(const PluginRecord& p) {
   return fmt::format("{} '{}'", PluginKindName(p.kind), p.name);
 }
@@ -175,10 +169,10 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec) {
     r.state_names = info.state_names;
     r.control_names = info.control_names;
     if (info.has_reference) {
-      r.reference = {{"objective", Num(info.reference.objective)},
+      r.reference = {{"objective", RealToJson(info.reference.objective)},
                      {"kind", ReferenceKindName(info.reference.kind)},
                      {"source", info.reference.source},
-                     {"tolerance", Num(info.reference.tolerance)}};
+                     {"tolerance", RealToJson(info.reference.tolerance)}};
     }
     const Grid grid = ResolveGrid(spec.intervals, spec.knots, info);
     r.intervals = grid.intervals();

@@ -125,9 +125,8 @@ class Statement {
       case SQLITE_INTEGER:
         return sqlite3_column_int64(s_, i);
       case SQLITE_FLOAT: {
-        double d = sqlite3_column_double(s_, i);
-        if (std::isinf(d)) return d > 0 ? "inf" : "-inf";
-        return d;
+        // SQLite holds no NaN (it stores NULL).
+        return RealToJson(sqlite3_column_double(s_, i));
       }
       case SQLITE_TEXT:
         return std::string(
