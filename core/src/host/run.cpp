@@ -387,7 +387,7 @@ void SetSpecFields(const RunSpec& spec, RunRecord* record) {
   d.Set(Field::init_fallback, spec.init_fallback);
 }
 
-RunRecord MakeRecord(const RunResult& r) {
+RunRecord MakeRecord(const RunResult& r, bool with_trajectory) {
   RunRecord d;
   SetSpecFields(r.spec, &d);
   const Metrics& m = r.metrics;
@@ -478,14 +478,13 @@ RunRecord MakeRecord(const RunResult& r) {
   d.Set(Field::linear_algebra, r.linear_algebra);
   d.Set(Field::load_average, r.load_average);
   d.history = r.history;
+  if (with_trajectory) d.trajectory = TrajectoryJson(r);
   return d;
 }
 
 nlohmann::json ToJson(const RunResult& result, bool with_trajectory) {
-  RunRecord record = MakeRecord(result);
-  if (with_trajectory) record.trajectory = TrajectoryJson(result);
-  nlohmann::json j =
-      RecordToJson(record, {FieldOrigin::kSpec, FieldOrigin::kRun});
+  nlohmann::json j = RecordToJson(MakeRecord(result, with_trajectory),
+                                  {FieldOrigin::kSpec, FieldOrigin::kRun});
   j["provenance"] = Provenance();
   return j;
 }

@@ -147,8 +147,9 @@ RunResult RunOne(const Registry& registry, const RunSpec& spec);
 // The request's fields of the run record (FieldOrigin::kSpec).
 void SetSpecFields(const RunSpec& spec, RunRecord* record);
 // The run record of a result: its request's fields and its own
-// (FieldOrigin::kRun), with the iteration history; no trajectory.
-RunRecord MakeRecord(const RunResult& result);
+// (FieldOrigin::kRun), with the iteration history, and the trajectory
+// (TrajectoryJson) if asked.
+RunRecord MakeRecord(const RunResult& result, bool with_trajectory = false);
 
 // `solve --json` and the worker's answer: RecordToJson of the record's spec
 // and run fields, the trajectory if asked for and present, and the

@@ -235,9 +235,8 @@ int ServeCell(const Cell& cell, const std::vector<const PluginRecord*>& plugins,
     if (no_room) OutOfMemory();
     RunResult result = RunOne(registry, cell.ToRunSpec());
     // The record alone: the runner keeps the provenance per experiment.
-    RunRecord record = MakeRecord(result);
-    if (trajectory) record.trajectory = TrajectoryJson(result);
-    out = RecordToJson(record, {FieldOrigin::kSpec, FieldOrigin::kRun});
+    out = RecordToJson(MakeRecord(result, trajectory),
+                       {FieldOrigin::kSpec, FieldOrigin::kRun});
   } catch (const UsageError& e) {
     out = Failure("error", e.what());
   } catch (const std::bad_alloc&) {
@@ -456,9 +455,12 @@ int Outcome::Signal() const {
 
 Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage,
                            Clock::time_point ended) {
+  // -1 and 0 where the status is the other kind.
+  const int exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const int signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
   Outcome o;
   o.cell = c.cell;
-  o.record = Account(c, status);
+  o.record = Account(c, exit_code, signal);
   SetCellFields(c.cell, &o.record);
   RunRecord& r = o.record;
   r.Set(Field::wall_time,
@@ -467,15 +469,13 @@ Outcome WorkerPool::Finish(Child& c, int status, const rusage& usage,
   r.Set(Field::cpu_time, seconds(usage.ru_utime) + seconds(usage.ru_stime));
   r.Set(Field::stderr_tail, Tail(c.err));
   r.Set(Field::stdout_tail, Tail(c.out));
-  if (WIFEXITED(status)) r.Set(Field::exit_code, WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) r.Set(Field::signal, WTERMSIG(status));
+  if (exit_code >= 0) r.Set(Field::exit_code, exit_code);
+  if (signal != 0) r.Set(Field::signal, signal);
   CompleteVerdict(&r);
   return o;
 }
 
-RunRecord WorkerPool::Account(const Child& c, int status) {
-  const int exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  const int signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+RunRecord WorkerPool::Account(const Child& c, int exit_code, int signal) {
   if (c.terminated) {
     return FailureRecord(
         "timeout",

@@ -107,7 +107,8 @@ class WorkerPool {
                  Clock::time_point ended);
   // The record of what the worker said, or of what became of it when it
   // said nothing readable.
-  static RunRecord Account(const Child& child, int wait_status);
+  // `exit_code`: -1 unless it exited; `signal`: 0 unless a signal ended it.
+  static RunRecord Account(const Child& child, int exit_code, int signal);
 
   int jobs_;
   bool store_trajectory_;
