@@ -17,9 +17,15 @@
 // library read in a child of its own, as the first command pays).
 //
 // Beside them, the floor every process of this executable pays
-// (BM_ProcessFloor), and the suite runner's cost per cell (a worker forked
-// from the runner), with Ipopt and with a solver that loads no library of
-// its own (BM_WorkerOverhead).
+// (BM_ProcessFloor), and the suite runner's cost per cell (a worker's wall
+// time, fork to reap, minus its solve), with Ipopt and with a solver that
+// loads no library of its own (BM_WorkerOverhead): workers forked from the
+// zygote, which has loaded the run's libraries, and, side by side, forked
+// from the runner (TRAJBENCH_WORKER_ZYGOTE=0), each loading its own.
+// runner_ms_per_cell: the `run` process's wall time minus its cells', per
+// cell (the executable's start, the suite's check, the zygote's start, the
+// store), with the discovery cache warm; its fixed part a longer suite
+// spreads thinner.
 //
 //   build/bin/trajbench_run_overhead_benchmark --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
@@ -161,7 +167,8 @@ void BM_ProcessFloor(benchmark::State& state) {
 // The time of the iteration is the median over the 20 cells. With Ipopt,
 // and with gradient descent (20 iterations), which loads no library beyond
 // its plugin: the difference is what loading Ipopt, MUMPS and LAPACK costs.
-void BM_WorkerOverhead(benchmark::State& state, const char* solver) {
+void BM_WorkerOverhead(benchmark::State& state, const char* solver,
+                       bool zygote) {
   namespace fs = std::filesystem;
   const fs::path dir =
       fs::temp_directory_path() /
@@ -176,16 +183,24 @@ void BM_WorkerOverhead(benchmark::State& state, const char* solver) {
                           "tolerances: {max_iterations: 20}\n"
                           "repetitions: 20\n";
   std::vector<double> overhead, cpu;
+  double runner = 0;
+  // The discovery cache filled first (`plugins` reads every library), as
+  // every command after the first finds it.
+  Run({"plugins"}, dir.string(), /*json=*/false);
   for (auto _ : state) {
     const std::string db = (dir / "runs.db").string();
     fs::remove(db);
-    Run({"run", suite, "--db", db, "--jobs", "1"}, dir.string(),
-        /*json=*/false);
+    if (!zygote) setenv("TRAJBENCH_WORKER_ZYGOTE", "0", 1);
+    const Process run = Run({"run", suite, "--db", db, "--jobs", "1"},
+                            dir.string(), /*json=*/false);
+    unsetenv("TRAJBENCH_WORKER_ZYGOTE");
     const Process report =
         Run({"report", db, "--format", "json"}, dir.string());
     overhead.clear();
     cpu.clear();
+    runner = run.wall;
     for (const nlohmann::json& r : report.out.at("runs")) {
+      runner -= r.at("wall_time").get<double>();
       overhead.push_back(r.at("wall_time").get<double>() -
                          r.at("solve_time").get<double>());
       cpu.push_back(r.at("cpu_time").get<double>() -
@@ -198,6 +213,8 @@ void BM_WorkerOverhead(benchmark::State& state, const char* solver) {
   }
   state.counters["overhead_cpu_ms"] = 1e3 * cpu[10];
   state.counters["cells"] = static_cast<double>(overhead.size());
+  state.counters["runner_ms_per_cell"] =
+      1e3 * runner / static_cast<double>(overhead.size());
   fs::remove_all(dir);
 }
 
@@ -205,11 +222,20 @@ BENCHMARK(BM_ProcessFloor)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(20);
-BENCHMARK_CAPTURE(BM_WorkerOverhead, ipopt, "ipopt")
+BENCHMARK_CAPTURE(BM_WorkerOverhead, ipopt, "ipopt", true)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK_CAPTURE(BM_WorkerOverhead, gradient_descent, "gradient-descent")
+BENCHMARK_CAPTURE(BM_WorkerOverhead, ipopt_no_zygote, "ipopt", false)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_WorkerOverhead, gradient_descent, "gradient-descent", true)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_WorkerOverhead, gradient_descent_no_zygote,
+                  "gradient-descent", false)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

@@ -55,6 +55,17 @@ pin=$(q "$tmp/faults.db" "SELECT threads || ' ' || json_extract(linear_algebra, 
 [ "$pin" = "1 1 1 1" ] && ok "threads pinned and recorded" || fail "threads/BLAS record: '$pin'"
 cpu=$(q "$tmp/faults.db" "SELECT cpu_time > 0 AND solve_cpu_time >= 0 AND load_average >= 0 FROM runs WHERE solver = 'ipopt' AND problem = 'double-integrator'")
 [ "$cpu" = 1 ] && ok "CPU time and load recorded" || fail "cpu_time/solve_cpu_time/load_average: '$cpu'"
+# The workers came from the zygote; without it (TRAJBENCH_WORKER_ZYGOTE=0,
+# and whenever it cannot start) each is forked from the runner and loads its
+# own libraries, with the same results.
+grep -q "workers forked from a zygote with the run's libraries loaded" "$tmp/faults.log" &&
+  ok "workers forked from the zygote" || fail "no zygote: $(head -1 "$tmp/faults.log")"
+TRAJBENCH_WORKER_ZYGOTE=0 "$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" \
+  --db "$tmp/direct.db" --jobs 2 >"$tmp/direct.log" 2>&1 || fail "faults suite without the zygote exited $?"
+got=$(q "$tmp/direct.db" "SELECT problem || ':' || solver || ':' || status FROM runs ORDER BY problem, solver" | tr '\n' ' ')
+grep -q "workers forked from the runner" "$tmp/direct.log" && [ "$got" = "$want" ] &&
+  ok "fault statuses with workers forked from the runner" ||
+  fail "without the zygote: got '$got', want '$want': $(head -1 "$tmp/direct.log")"
 # solve --json prints clean JSON whatever a plugin prints.
 "$bin" solve --plugin-dir "$faults" --problem double-integrator \
   --transcription hermite-simpson --solver chatty-solver --json \
@@ -205,29 +216,67 @@ else
   fail "--resume: $now runs in all (want $total), $resumed new (want $((total - kept)))"
 fi
 
+# The runner's zygote (its child) and the zygote's worker (its child), or
+# nothing yet: "ZYGOTE WORKER" once both exist.
+zygote_and_worker() {
+  local zygote worker
+  for _ in $(seq 1 100); do
+    zygote=$(pgrep -P "$1" -x trajbench-zygot | head -1)
+    worker=$([ -n "$zygote" ] && pgrep -P "$zygote" | head -1)
+    [ -n "$worker" ] && echo "$zygote $worker" && return 0
+    sleep 0.05
+  done
+}
+
 # A worker does not outlive a killed runner (it would escape its time
-# limit): the hanging solver ignores SIGTERM and never returns.
+# limit), nor does the zygote: the hanging solver ignores SIGTERM and never
+# returns.
 "$bin" run "$src/tests/suites/faults.yaml" --plugin-dir "$faults" --filter solver=hang-solver \
   --db "$tmp/orphan.db" >/dev/null 2>&1 &
 pid=$!
-worker=""
-for _ in $(seq 1 100); do
-  worker=$(pgrep -P "$pid" | head -1)
-  [ -n "$worker" ] && break
-  sleep 0.05
-done
+read -r zygote worker <<<"$(zygote_and_worker "$pid")"
 sleep 0.3
 kill -KILL "$pid"
 wait "$pid" 2>/dev/null
 sleep 0.5
 st=$(ps -o stat= -p "${worker:-1}" 2>/dev/null)
+zst=$(ps -o stat= -p "${zygote:-1}" 2>/dev/null)
 if [ -z "$worker" ]; then
-  fail "no worker seen"
-elif [ -n "$st" ] && [[ "$st" != Z* ]]; then
-  fail "worker $worker outlived the killed runner (state $st)"
-  kill -KILL "$worker"
+  fail "no zygote and worker seen"
+elif { [ -n "$st" ] && [[ "$st" != Z* ]]; } || { [ -n "$zst" ] && [[ "$zst" != Z* ]]; }; then
+  fail "worker $worker (state $st) or zygote $zygote (state $zst) outlived the killed runner"
+  kill -KILL "$worker" "$zygote"
 else
-  ok "the worker died with its runner"
+  ok "the worker and the zygote died with their runner"
+fi
+
+# A zygote that dies during a run takes its running worker with it: that
+# run is an error naming the zygote, and the others run, forked from the
+# runner.
+cat >"$tmp/zygote.yaml" <<'EOF'
+name: zygote
+problems:
+  - problem: double-integrator
+    intervals: 10
+transcriptions: [hermite-simpson]
+solvers: [hang-solver, ipopt]
+grids: [10]
+repetitions: 2
+limits: {time: 2, grace: 1}
+EOF
+"$bin" run "$tmp/zygote.yaml" --plugin-dir "$faults" --db "$tmp/zygote.db" --jobs 1 >"$tmp/zygote.log" 2>&1 &
+pid=$!
+read -r zygote worker <<<"$(zygote_and_worker "$pid")"
+sleep 0.3  # Past Ipopt's run, if it came first: the hanging one runs.
+[ -n "$zygote" ] && kill -KILL "$zygote"
+wait "$pid"
+rc=$?
+got=$(q "$tmp/zygote.db" "SELECT solver || ':' || status FROM runs ORDER BY solver, status" | tr '\n' ' ')
+lost=$(q "$tmp/zygote.db" "SELECT COUNT(*) FROM runs WHERE status = 'error' AND native_message = 'the zygote that forked this worker ended, and the worker with it (SIGKILL)'")
+if [ "$rc" = 0 ] && [ "$got" = "hang-solver:error hang-solver:timeout ipopt:solved ipopt:solved " ] && [ "$lost" = 1 ]; then
+  ok "a dead zygote: its worker's run an error naming it, the others run"
+else
+  fail "zygote killed: exit $rc, runs '$got', $lost named the zygote: $(tail -3 "$tmp/zygote.log")"
 fi
 
 # 2b. A plugin's daemon (setsid, double fork) does not outlive its run.
@@ -260,17 +309,19 @@ else
   fail "SIGINT: exit $rc, state '$state', $n runs"
 fi
 
-# 3b. As scancel does: SIGTERM to the runner and to every worker at once.
-# The stopped workers are not recorded (no `crashed: signal 15`), and
-# --resume completes the suite; SIGHUP stops the runner as SIGTERM does.
+# 3b. As scancel does: SIGTERM to the runner, its zygote and every worker
+# at once. The stopped workers are not recorded (no `crashed: signal 15`),
+# and --resume completes the suite; SIGHUP stops the runner as SIGTERM does.
 "$bin" run "$src/tests/suites/grid.yaml" --db "$tmp/term.db" --jobs 2 >"$tmp/term.log" 2>&1 &
 pid=$!
 for _ in $(seq 1 300); do
   n=$(q "$tmp/term.db" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0)
-  [ "${n:-0}" -ge 2 ] && [ -n "$(pgrep -P "$pid")" ] && break
+  kids=$(pgrep -P "$pid")
+  workers=$(for k in $kids; do pgrep -P "$k"; done)
+  [ "${n:-0}" -ge 2 ] && [ -n "$workers" ] && break
   sleep 0.02
 done
-kill -TERM "$pid" $(pgrep -P "$pid") 2>/dev/null
+kill -TERM "$pid" $kids $workers 2>/dev/null
 wait "$pid"
 rc=$?
 crashed=$(q "$tmp/term.db" "SELECT COUNT(*) FROM runs WHERE status = 'crashed'")
@@ -603,8 +654,10 @@ else
   fail "disk full: rc '$rc', state '$state', rows '$rows': $(cat "$tmp/full.log" 2>/dev/null)"
 fi
 
-# A memory limit too small to map a solver's libraries: out of memory, with
-# dlopen's reason in the stderr tail, not "unknown solver".
+# A memory limit too small for a solver's libraries: out of memory, never
+# "unknown solver". From the zygote, which has them mapped, the worker says
+# so with both sizes; a worker forked from the runner has dlopen's reason in
+# its stderr tail.
 cat >"$tmp/tiny.yaml" <<'EOF'
 problems:
   - problem: double-integrator
@@ -616,9 +669,16 @@ EOF
 "$bin" run "$tmp/tiny.yaml" --db "$tmp/tiny.db" --jobs 1 >/dev/null 2>&1
 got=$(q "$tmp/tiny.db" "SELECT status FROM runs")
 tail=$(q "$tmp/tiny.db" "SELECT stderr_tail FROM runs")
+[ "$got" = out_of_memory ] &&
+  [[ "$tail" =~ "the address space at the worker's start, "[0-9]+" MB (the runner's, with the plan's plugin libraries preloaded by the zygote), exceeds the memory limit of 20 MB" ]] &&
+  ok "preloaded libraries larger than the memory limit: out_of_memory with both sizes" ||
+  fail "tiny memory limit: status '$got', stderr '$tail'"
+TRAJBENCH_WORKER_ZYGOTE=0 "$bin" run "$tmp/tiny.yaml" --db "$tmp/tiny0.db" --jobs 1 >/dev/null 2>&1
+got=$(q "$tmp/tiny0.db" "SELECT status FROM runs")
+tail=$(q "$tmp/tiny0.db" "SELECT stderr_tail FROM runs")
 [ "$got" = out_of_memory ] && [[ "$tail" == *"failed to map segment"* ]] &&
   ok "a library that cannot be mapped under the memory limit: out_of_memory" ||
-  fail "tiny memory limit: status '$got', stderr '$tail'"
+  fail "tiny memory limit without the zygote: status '$got', stderr '$tail'"
 
 # MUMPS that cannot allocate its workspace (asked for a million times its
 # estimate): Ipopt ends Restoration_Failed, and the run is out of memory

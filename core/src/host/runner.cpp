@@ -216,7 +216,20 @@ int RunSuite(const RunOptions& opt) {
     // here, where no library reads it: each worker forked from this process
     // finds its environment as it needs it (PinLinearAlgebraThreads).
     if (!todo.empty()) PinLinearAlgebraThreads(todo.front().threads);
-    WorkerPool pool(jobs, opt.trajectories);
+    // Every cell to run, with its plugins: the pool's zygote loads their
+    // libraries once, after the pin.
+    std::vector<Job> plan(todo.size());
+    for (size_t i = 0; i < todo.size(); ++i) {
+      const Cell& c = todo[i];
+      plan[i].cell = &c;
+      if (!c.skip_reason.empty()) continue;
+      plan[i].plugins = {
+          &registry.Require(PluginKind::kProblem, c.problem.name),
+          &registry.Require(PluginKind::kTranscription, c.transcription.name),
+          &registry.Require(PluginKind::kSolver, c.solver.name),
+          &registry.Require(PluginKind::kInitializer, c.initializer.name)};
+    }
+    WorkerPool pool(jobs, opt.trajectories, std::move(plan));
     auto progress = [&](bool final) {
       const double t = elapsed();
       const auto running = pool.Running();
@@ -268,9 +281,12 @@ int RunSuite(const RunOptions& opt) {
 
     std::cerr << fmt::format(
         "trajbench run: suite {}: {} cells ({} already recorded), {} jobs{}, "
-        "database {}\n",
+        "workers forked from {}, database {}\n",
         suite.name, cells.size(), cells.size() - total, jobs,
-        jobs > 1 ? " (timings taken under concurrency)" : "", db);
+        jobs > 1 ? " (timings taken under concurrency)" : "",
+        pool.preloaded() ? "a zygote with the run's libraries loaded"
+                         : "the runner",
+        db);
     size_t next = 0;
     // A run that cannot be recorded (a full disk) ends the experiment:
     // what is recorded stays, the experiment is marked failed.
@@ -278,7 +294,8 @@ int RunSuite(const RunOptions& opt) {
     try {
       while (!g_stop && (next < todo.size() || !pool.empty())) {
         while (!g_stop && next < todo.size() && !pool.full()) {
-          const Cell& c = todo[next++];
+          const size_t job = next++;
+          const Cell& c = todo[job];
           if (!c.skip_reason.empty()) {
             Outcome o;
             o.cell = c;
@@ -289,13 +306,7 @@ int RunSuite(const RunOptions& opt) {
             record(o);
             continue;
           }
-          pool.Start(c,
-                     {&registry.Require(PluginKind::kProblem, c.problem.name),
-                      &registry.Require(PluginKind::kTranscription,
-                                        c.transcription.name),
-                      &registry.Require(PluginKind::kSolver, c.solver.name),
-                      &registry.Require(PluginKind::kInitializer,
-                                        c.initializer.name)});
+          pool.Start(job);
         }
         if (pool.empty()) continue;
         for (const Outcome& o : pool.Wait(1.0)) {
