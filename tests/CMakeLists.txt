@@ -82,7 +82,8 @@ add_executable(trajbench_tests
   integrator_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
-                      trajbench_collocation trajbench_warnings GTest::gtest_main)
+                      trajbench_collocation trajbench_warnings SQLite::SQLite3
+                      GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"
   TRAJBENCH_BROKEN_PLUGIN_DIR="${TRAJBENCH_BROKEN_PLUGIN_DIR}"

@@ -166,4 +166,35 @@ expect 1 "FAIL load $broken/broken_bad_abi.so: ABI version mismatch" -- \
 expect 2 "option 'ipopt.nope=1' names no plugin of" -- \
   check "$plugins/trajbench_hermite_simpson.so" --option ipopt.nope=1
 
+# A warm start from a stored solution (solve --json --trajectory at N = 40)
+# on a finer grid (N = 60): the cold start's optimum (1e-6 relative) in
+# fewer than half its iterations.
+tmp=$(mktemp -d)
+"$bin" solve --problem cartpole --transcription hermite-simpson --solver ipopt \
+  --intervals 40 --json --trajectory >"$tmp/cold.json" 2>/dev/null
+"$bin" solve --problem cartpole --transcription hermite-simpson --solver ipopt \
+  --intervals 60 --json >"$tmp/cold60.json" 2>/dev/null
+"$bin" solve --problem cartpole --transcription hermite-simpson --solver ipopt \
+  --intervals 60 --init warm-start --option "warm-start.file=$tmp/cold.json" \
+  --json >"$tmp/warm.json" 2>/dev/null
+if python3 - "$tmp" <<'PY'
+import json, sys
+d = sys.argv[1]
+cold, cold60, warm = (json.load(open(f"{d}/{n}.json")) for n in ("cold", "cold60", "warm"))
+ok = (warm["status"] == "solved" and cold60["status"] == "solved"
+      and warm["init_status"] == "ok"
+      and abs(warm["objective"] - cold60["objective"]) <= 1e-6 * abs(cold60["objective"])
+      and warm["iterations"] < cold60["iterations"] / 2)
+print(f"warm start: {warm['iterations']} iterations against {cold60['iterations']} cold, "
+      f"objective {warm['objective']:.10g} against {cold60['objective']:.10g}")
+sys.exit(0 if ok else 1)
+PY
+then
+  echo "ok: a warm start from a stored solution converges at once to the same optimum"
+else
+  echo "FAIL: warm start"
+  failures=$((failures + 1))
+fi
+rm -rf "$tmp"
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }

@@ -5,10 +5,14 @@
 #include "trajbench/initializer.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -227,6 +231,130 @@ TEST(Ompl, ProblemWithoutPlanningViewIsAClearFailure) {
 
 // The figures an OMPL initializer reports reach the run's JSON with the
 // harness's own metrics of the guess.
+// The warm start: a stored trajectory sampled at the grid's knots. Its
+// samples are exact for data linear in time, on any grid; the stored
+// horizon is stretched onto a fixed one and kept for a free final time.
+
+// Writes a `solve --json --trajectory`-shaped file: states (x, v) and the
+// control u linear in time on the knots `t`.
+std::string WriteRun(const std::string& name, const std::vector<double>& t,
+                     const std::vector<std::string>& states = {"x", "v"}) {
+  nlohmann::json traj = {
+      {"t", t}, {"state_names", states}, {"control_names", {"u"}}};
+  std::vector<double> x, u;
+  for (double ti : t) {
+    x.push_back(1 + 2 * ti);
+    x.push_back(-3 * ti);
+    u.push_back(0.5 - ti);
+  }
+  traj["x"] = x;
+  traj["u"] = u;
+  traj["nx"] = 2;
+  traj["nu"] = 1;
+  const std::string path = ::testing::TempDir() + "/" + name + ".json";
+  std::ofstream(path) << nlohmann::json{
+      {"problem", "double-integrator"},
+      {"trajectory", traj}}.dump();
+  return path;
+}
+
+TEST(WarmStart, SamplesLinearDataExactlyOnAnyGrid) {
+  const std::string path = WriteRun("linear", {0, 0.1, 0.35, 0.6, 1});
+  Guess g = MakeGuess("double-integrator", "warm-start", {{"file", path}}, 7);
+  ASSERT_TRUE(g.ok) << g.error;
+  ASSERT_EQ(g.trajectory.t.size(), 8u);
+  EXPECT_DOUBLE_EQ(g.trajectory.t.back(), 1.0);
+  for (size_t j = 0; j < g.trajectory.t.size(); ++j) {
+    const double t = g.trajectory.t[j];
+    EXPECT_NEAR(g.trajectory.x[2 * j], 1 + 2 * t, 1e-14) << "knot " << j;
+    EXPECT_NEAR(g.trajectory.x[2 * j + 1], -3 * t, 1e-14) << "knot " << j;
+    EXPECT_NEAR(g.trajectory.u[j], 0.5 - t, 1e-14) << "knot " << j;
+  }
+  bool noted = false;
+  for (const auto& [name, value] : g.report.notes) {
+    noted |= name == "source" && value == path;
+  }
+  EXPECT_TRUE(noted);
+}
+
+TEST(WarmStart, StretchesTheStoredHorizonOntoAFixedOne) {
+  // Stored on [0, 2]; the problem's horizon is [0, 1]: the guess at t is
+  // the stored trajectory at 2 t.
+  const std::string path = WriteRun("stretch", {0, 0.5, 2});
+  Guess g = MakeGuess("double-integrator", "warm-start", {{"file", path}}, 4);
+  ASSERT_TRUE(g.ok) << g.error;
+  for (size_t j = 0; j < g.trajectory.t.size(); ++j) {
+    const double s = 2 * g.trajectory.t[j];
+    EXPECT_NEAR(g.trajectory.x[2 * j], 1 + 2 * s, 1e-14);
+    EXPECT_NEAR(g.trajectory.u[j], 0.5 - s, 1e-14);
+  }
+}
+
+TEST(WarmStart, KeepsTheStoredFinalTimeOfAFreeFinalTime) {
+  const std::string path = WriteRun("free", {0, 1.2, 3.7});
+  Guess g =
+      MakeGuess("double-integrator-mintime", "warm-start", {{"file", path}}, 5);
+  ASSERT_TRUE(g.ok) << g.error;
+  EXPECT_DOUBLE_EQ(g.trajectory.t.back(), 3.7);
+  EXPECT_NEAR(g.trajectory.x[2 * 5], 1 + 2 * 3.7, 1e-13);
+}
+
+TEST(WarmStart, ErrorsNameTheSourceAndWhatIsWrong) {
+  const std::string other = WriteRun("other", {0, 1}, {"p", "q"});
+  Guess g = MakeGuess("double-integrator", "warm-start", {{"file", other}}, 4);
+  EXPECT_FALSE(g.ok);
+  EXPECT_EQ(g.error, "warm-start: " + other +
+                         ": its states (p, q) and controls (u) are not the "
+                         "problem's (x, v; u)");
+  g = MakeGuess("double-integrator", "warm-start",
+                {{"file", "/nonexistent/run.json"}}, 4);
+  EXPECT_EQ(g.error, "warm-start: /nonexistent/run.json: cannot be read");
+  const std::string bare = ::testing::TempDir() + "/bare.json";
+  std::ofstream(bare) << R"({"problem": "double-integrator"})";
+  g = MakeGuess("double-integrator", "warm-start", {{"file", bare}}, 4);
+  EXPECT_EQ(g.error, "warm-start: " + bare +
+                         ": holds no trajectory (write it with `trajbench "
+                         "solve --json --trajectory`)");
+  try {
+    MakeGuess("double-integrator", "warm-start", {}, 4);
+    ADD_FAILURE() << "no source accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "warm-start: give either file, or db with run_key, as the "
+                  "source of the trajectory"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(WarmStart, ReadsARunOfAResultsDatabase) {
+  const std::string db = ::testing::TempDir() + "/warm.db";
+  std::remove(db.c_str());
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  const char* sql =
+      "CREATE TABLE runs (run_key TEXT PRIMARY KEY, problem TEXT);"
+      "CREATE TABLE trajectories (run_key TEXT PRIMARY KEY, nx INTEGER, nu "
+      "INTEGER, t TEXT, x TEXT, u TEXT, state_names TEXT, control_names "
+      "TEXT);"
+      "INSERT INTO runs VALUES ('00000000000000aa', 'double-integrator');"
+      "INSERT INTO trajectories VALUES ('00000000000000aa', 2, 1, '[0, 1]', "
+      "'[1, 0, 3, -3]', '[0.5, -0.5]', '[\"x\", \"v\"]', '[\"u\"]');";
+  ASSERT_EQ(sqlite3_exec(h, sql, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(h);
+  Guess g = MakeGuess("double-integrator", "warm-start",
+                      {{"db", db}, {"run_key", "00000000000000aa"}}, 4);
+  ASSERT_TRUE(g.ok) << g.error;
+  EXPECT_NEAR(g.trajectory.x[2 * 2], 2.0, 1e-14);  // t = 0.5.
+  EXPECT_NEAR(g.trajectory.u[2], 0.0, 1e-14);
+  g = MakeGuess("double-integrator", "warm-start",
+                {{"db", db}, {"run_key", "ffffffffffffffff"}}, 4);
+  EXPECT_EQ(g.error, "warm-start: " + db +
+                         " (run ffffffffffffffff): no stored trajectory of "
+                         "this run (a run of `trajbench run "
+                         "--no-trajectories`, or a key not in the database)");
+}
+
 TEST(Ompl, RunRecordsPlanningFiguresAndGuessMetrics) {
   host::RunSpec spec;
   spec.problem.name = "point-mass-forest";
