@@ -18,8 +18,13 @@
 // exponentially (Garg et al. 2010): asserted below for every scheme.
 #include "host/convergence.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
 
+#include "host/run.h"
 #include "test_util.h"
 
 namespace trajbench {
@@ -109,6 +114,77 @@ INSTANTIATE_TEST_SUITE_P(
       }
       return n;
     });
+
+// At the interval ends, the points an interval shares with its neighbours,
+// collocation superconverges (Hairer, Norsett and Wanner 1993, section
+// II.7): with p points, Radau's error falls as h^(2p - 1) and Gauss's as
+// h^(2p), and the discretized optimal control problem keeps those orders
+// (its discrete adjoint is a method of the same order; Hager 2000, Numer.
+// Math. 87, for the principle). Measured at p = 3 on the scalar LQR
+// against x*(t) = cosh(1 - t) / cosh(1): 5.00 and 6.00, the slope of a
+// least-squares fit of log error on log N; Gauss only up to N = 20, beyond
+// which its error (about 1e-13 at N = 20) meets rounding. Lobatto's state,
+// whose shared boundary points both intervals collocate with one control,
+// converges there as h^4 at p = 3 (its objective as h^6): not asserted, as
+// no published result here says what it should be.
+double EndError(const std::string& scheme, int degree, int intervals) {
+  host::RunSpec spec;
+  spec.problem.name = "lqr-scalar";
+  spec.transcription.name = "orthogonal-collocation";
+  spec.solver.name = "ipopt";
+  host::AddOption("orthogonal-collocation.scheme=" + scheme, &spec);
+  host::AddOption("orthogonal-collocation.degree=" + std::to_string(degree),
+                  &spec);
+  spec.intervals = intervals;
+  spec.settings.optimality_tolerance = 1e-13;
+  spec.settings.feasibility_tolerance = 1e-13;
+  const host::RunResult r = host::RunOne(testing::BuildRegistry(), spec);
+  EXPECT_EQ(r.status, SolveStatus::kSolved)
+      << scheme << " N = " << intervals << ": " << r.native_message;
+  const Trajectory& t = r.trajectory;
+  std::vector<int> ends = t.segment_start;
+  ends.push_back(t.num_knots() - 1);
+  EXPECT_EQ(static_cast<int>(ends.size()), intervals + 1);
+  double error = 0;
+  for (int k : ends) {
+    error = std::max(error,
+                     std::abs(t.x[k] - std::cosh(1 - t.t[k]) / std::cosh(1)));
+  }
+  return error;
+}
+
+// The slope of log(error) on log(1 / N), least squares.
+double FittedOrder(const std::vector<int>& n, const std::vector<double>& e) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double m = static_cast<double>(n.size());
+  for (size_t i = 0; i < n.size(); ++i) {
+    const double x = -std::log(static_cast<double>(n[i]));
+    const double y = std::log(e[i]);
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    sxy += x * y;
+  }
+  return (m * sxy - sx * sy) / (m * sxx - sx * sx);
+}
+
+TEST(OrthogonalCollocation, SuperconvergesAtTheIntervalEnds) {
+  const std::vector<int> radau_n = {5, 10, 20, 40, 80}, gauss_n = {5, 10, 20};
+  std::vector<double> radau, gauss;
+  for (int n : radau_n) radau.push_back(EndError("radau", 3, n));
+  for (int n : gauss_n) gauss.push_back(EndError("gauss", 3, n));
+  auto trace = [](const std::vector<int>& n, const std::vector<double>& e) {
+    std::string t;
+    for (size_t i = 0; i < n.size(); ++i) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "N=%d e=%.3e ", n[i], e[i]);
+      t += buf;
+    }
+    return t;
+  };
+  EXPECT_NEAR(FittedOrder(radau_n, radau), 5, 0.5) << trace(radau_n, radau);
+  EXPECT_NEAR(FittedOrder(gauss_n, gauss), 6, 0.5) << trace(gauss_n, gauss);
+}
 
 // On one interval, every two degrees cut the error at least a hundredfold
 // until it reaches rounding (about 1e-3 at degree 2, below 1e-13 at degree
