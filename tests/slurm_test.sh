@@ -144,27 +144,37 @@ EOF
 jobs_done() { [ -z "$(squeue -h -o %i)" ]; }
 job_state() { scontrol show job "$1" | grep -o 'JobState=[A-Z_]*' | head -1 | cut -d= -f2; }
 
+# Requeue the task whose shard holds the most hanging cells (at least two of
+# the eight, by pigeonhole), once it has recorded a run: at least one
+# hanging cell (3 s) is then still ahead of it, whatever the order. Which
+# cells a shard holds follows from their keys, which change with the build;
+# a shard of fast cells alone can be done before the requeue reaches it.
+r=1 most=0
+for k in 1 2 3 4; do
+  n=$("$bin" run "$tmp/suite.yaml" --dry-run --shard "$k/4" | grep -c hang-solver)
+  [ "$n" -gt "$most" ] && r=$k most=$n
+done
+[ "$most" -ge 2 ] || fail "no shard holds two hanging cells ($most)"
 "$src/scripts/cluster/slurm-array.sh" "$tmp/suite.yaml" 4 "$tmp/out/merged.db" \
   -- --comment=trajbench-slurm-test >"$tmp/submit.log" 2>&1 ||
   { echo "FAIL: submission: $(cat "$tmp/submit.log")"; exit 1; }
 array=$(sed -n 's/^submitted array job \([0-9]*\) .* merge job \([0-9]*\) .*/\1/p' "$tmp/submit.log")
 merge=$(sed -n 's/^submitted array job \([0-9]*\) .* merge job \([0-9]*\) .*/\2/p' "$tmp/submit.log")
 [ -n "$array" ] && [ -n "$merge" ] || { echo "FAIL: submission output: $(cat "$tmp/submit.log")"; exit 1; }
-# Requeue task 1 once it has recorded a run and has more to do.
-shard1=$tmp/out/merged.shards/shard-1.db
-if wait_for "[ \"\$(q '$shard1' 'SELECT COUNT(*) FROM runs' 2>/dev/null)\" -ge 1 ]" 120; then
+requeued_db=$tmp/out/merged.shards/shard-$r.db
+if wait_for "[ \"\$(q '$requeued_db' 'SELECT COUNT(*) FROM runs' 2>/dev/null)\" -ge 1 ]" 120; then
   # Slurm holds a requeued job back (eligible two minutes on); once it is
   # pending again, StartTime=now makes it eligible at once, as an
   # administrator would.
-  if scontrol requeue "${array}_1" 2>"$tmp/requeue.err" &&
-    wait_for "scontrol show job ${array}_1 | grep -q JobState=PENDING" 30 &&
-    scontrol update JobId="${array}_1" StartTime=now 2>>"$tmp/requeue.err"; then
-    ok "task ${array}_1 requeued mid-run after $(q "$shard1" "SELECT COUNT(*) FROM runs") of its 4 runs"
+  if scontrol requeue "${array}_$r" 2>"$tmp/requeue.err" &&
+    wait_for "scontrol show job ${array}_$r | grep -q JobState=PENDING" 30 &&
+    scontrol update JobId="${array}_$r" StartTime=now 2>>"$tmp/requeue.err"; then
+    ok "task ${array}_$r requeued mid-run after $(q "$requeued_db" "SELECT COUNT(*) FROM runs") of its 4 runs"
   else
     fail "scontrol requeue: $(cat "$tmp/requeue.err")"
   fi
 else
-  fail "shard 1 recorded nothing within 120 s: $(cat "$tmp/out/merged.shards/shard-1.log" 2>&1)"
+  fail "shard $r recorded nothing within 120 s: $(cat "$tmp/out/merged.shards/shard-$r.log" 2>&1)"
 fi
 wait_for jobs_done 300 || fail "jobs still queued after 300 s: $(squeue)"
 [ "$(job_state "$merge")" = COMPLETED ] ||
@@ -176,15 +186,15 @@ if [ -n "$a" ] && [ "$a" = "$b" ]; then
 else
   fail "merged database differs from the unsharded run: $(diff <(echo "$a") <(echo "$b") | head -10)"
 fi
-states=$(q "$shard1" "SELECT state FROM experiments ORDER BY id" | tr '\n' ' ')
+states=$(q "$requeued_db" "SELECT state FROM experiments ORDER BY id" | tr '\n' ' ')
 [[ "$states" == "interrupted "*"completed " ]] && ok "the requeued shard: $states" ||
-  fail "shard 1 experiments: '$states'"
+  fail "shard $r experiments: '$states'"
 stopped=$(q "$tmp/out/merged.db" "SELECT COUNT(*) FROM runs WHERE status = 'crashed'")
 [ "$stopped" = 0 ] && ok "no run recorded as crashed by the requeue" || fail "$stopped crashed runs"
 scontrol show job "$merge" | grep -q "Comment=trajbench-slurm-test" &&
   ok "the user's sbatch arguments reach the merge job" || fail "merge job lacks the comment"
-grep -c "trajbench run: suite slurm" "$tmp/out/merged.shards/shard-1.log" | grep -qx 2 &&
-  ok "the requeued task's log is appended to" || fail "shard-1.log: $(cat "$tmp/out/merged.shards/shard-1.log")"
+grep -c "trajbench run: suite slurm" "$tmp/out/merged.shards/shard-$r.log" | grep -qx 2 &&
+  ok "the requeued task's log is appended to" || fail "shard-$r.log: $(cat "$tmp/out/merged.shards/shard-$r.log")"
 
 # A failed task fails the merge, and the merged database stays as it was.
 before=$(sha256sum "$tmp/out/merged.db")
