@@ -131,6 +131,11 @@ RefineSettings ParseRefine(const std::string& text) {
 
 namespace {
 
+// Whether interval k is flagged in `violating` (empty: none is).
+bool Violates(const std::vector<char>& violating, int k) {
+  return k < static_cast<int>(violating.size()) && violating[k] != 0;
+}
+
 // The intervals to change, the largest errors first: an error that could
 // not be measured (NaN) counts as too large; a violating interval is one
 // whatever its error.
@@ -140,12 +145,9 @@ std::vector<int> Offenders(const std::vector<double>& errors,
   auto error = [&](int k) {
     return std::isnan(errors[k]) ? INFINITY : errors[k];
   };
-  auto violates = [&](int k) {
-    return k < static_cast<int>(violating.size()) && violating[k] != 0;
-  };
   std::vector<int> order;
   for (int k = 0; k < static_cast<int>(errors.size()); ++k) {
-    if (error(k) > tolerance || violates(k)) order.push_back(k);
+    if (error(k) > tolerance || Violates(violating, k)) order.push_back(k);
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return error(a) > error(b); });
@@ -229,7 +231,7 @@ Mesh PhMesh(const Mesh& mesh, const std::vector<double>& errors,
   bool changed = false;
   for (int k : Offenders(errors, violating, s.tolerance)) {
     const int n = mesh.degrees[k];
-    if (k < static_cast<int>(violating.size()) && violating[k]) {
+    if (Violates(violating, k)) {
       if (intervals + 1 > s.max_intervals) continue;
       pieces[k] = 2;
       intervals += 1;

@@ -442,6 +442,11 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
     outcome = o;
     message = why;
   };
+  // N&W Algorithm 17.4's tolerances for a new penalty rho.
+  auto reset_tolerances = [&] {
+    eta = std::max(std::pow(rho, -0.1), feas_tol);
+    omega = std::max(1.0 / rho, opt_tol);
+  };
 
   for (int outer = 0;; ++outer) {
     sp.SetMultipliers(lambda, rho);
@@ -521,10 +526,9 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
       }
       ++restarts;
       rho *= options.penalty_growth;
+      reset_tolerances();
       z = z0;
       lambda.setZero();
-      eta = std::max(std::pow(rho, -0.1), feas_tol);
-      omega = std::max(1.0 / rho, opt_tol);
       stalls = 0;
       continue;
     }
@@ -557,8 +561,7 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
                       "the penalty reached max_penalty");
         break;
       }
-      eta = std::max(std::pow(rho, -0.1), feas_tol);
-      omega = std::max(1.0 / rho, opt_tol);
+      reset_tolerances();
     }
   }
 
