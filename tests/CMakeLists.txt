@@ -82,7 +82,8 @@ add_executable(trajbench_tests
   suite_test.cpp
   initializer_test.cpp
   integrator_test.cpp
-  refine_test.cpp)
+  refine_test.cpp
+  dual_map_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
                       trajbench_collocation trajbench_warnings SQLite::SQLite3

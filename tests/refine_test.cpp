@@ -304,6 +304,47 @@ TEST(Refine, BisectsWhereTheConstraintsFailBetweenThePoints) {
             spec.metric_options.feasibility_tolerance);
 }
 
+// A violation that bisection does not shrink ends the run: on
+// goddard-rocket, Hermite-Simpson's control interpolant overshoots the
+// thrust bounds at a switch. With a loose tolerance (1e-4, met from the
+// first pass, 8.7e-5) the violating intervals alone are bisected: the
+// violation falls from 0.14 to 0.039 (N = 11), then rises to 0.041
+// (N = 12), more than three quarters of the pass before, and the run stops
+// as violation_between, not converged and infeasible.
+TEST(Refine, StopsWhenTheViolationBetweenThePointsDoesNotFall) {
+  RunSpec spec = Spec("goddard-rocket", "hermite-simpson", 10);
+  spec.refine = ParseRefine("tolerance=1e-4");
+  const RunResult r = RunOne(testing::BuildRegistry(), spec);
+  ASSERT_TRUE(r.refine.has_value());
+  EXPECT_EQ(r.refine->stop, "violation_between");
+  EXPECT_FALSE(r.refine->converged);
+  EXPECT_FALSE(r.metrics.feasible);
+  EXPECT_NE(r.verdict, Verdict::kSuccess);
+  EXPECT_LE(r.mesh_error, 1e-4);
+  const nlohmann::json& passes = r.refine->passes;
+  ASSERT_GE(passes.size(), 3u);
+  const size_t last = passes.size() - 1;
+  const double before = passes[last - 1]["violation"].get<double>();
+  const double after = passes[last]["violation"].get<double>();
+  EXPECT_GT(after, 0.75 * before);
+  EXPECT_GT(after, spec.metric_options.feasibility_tolerance);
+  // Every pass before the last fell by a quarter or more.
+  for (size_t i = 1; i < last; ++i) {
+    EXPECT_LE(passes[i]["violation"].get<double>(),
+              0.75 * passes[i - 1]["violation"].get<double>());
+  }
+  // Only the violating intervals were split: one more interval per pass.
+  for (size_t i = 1; i < passes.size(); ++i) {
+    EXPECT_EQ(passes[i]["intervals"].get<int>(),
+              passes[i - 1]["intervals"].get<int>() + 1);
+  }
+  // Every later pass started from the previous one's multipliers.
+  EXPECT_FALSE(passes[0]["warm_multipliers"].get<bool>());
+  for (size_t i = 1; i < passes.size(); ++i) {
+    EXPECT_TRUE(passes[i]["warm_multipliers"].get<bool>());
+  }
+}
+
 TEST(Refine, PhNeedsPerIntervalDegrees) {
   RunSpec spec = Spec("bryson-denham", "hermite-simpson", 10);
   spec.refine = ParseRefine("strategy=ph");

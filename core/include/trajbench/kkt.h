@@ -25,15 +25,6 @@
 
 namespace trajbench {
 
-// Multipliers at a point, in the convention above. Empty vectors mean the
-// solver has none; otherwise constraints has m entries and lower, upper n.
-struct Multipliers {
-  std::vector<double> constraints;  // lambda.
-  std::vector<double> lower;        // z_lower >= 0.
-  std::vector<double> upper;        // z_upper >= 0.
-  bool empty() const { return constraints.empty() && lower.empty(); }
-};
-
 struct KktResiduals {
   // max(0, z_l - z, z - z_u, g_l - g, g - g_u), inf-norm, unscaled.
   double primal = NAN;

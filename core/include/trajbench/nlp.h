@@ -29,6 +29,16 @@
 
 namespace trajbench {
 
+// Multipliers at a point, in Ipopt's sign convention (kkt.h). Empty vectors
+// mean there are none; otherwise constraints has m entries and lower, upper
+// n.
+struct Multipliers {
+  std::vector<double> constraints;  // lambda.
+  std::vector<double> lower;        // z_lower >= 0.
+  std::vector<double> upper;        // z_upper >= 0.
+  bool empty() const { return constraints.empty() && lower.empty(); }
+};
+
 struct NlpDims {
   int n = 0;         // Variables.
   int m = 0;         // Constraints.
@@ -93,6 +103,15 @@ class Nlp {
     (void)view;
     return false;
   }
+
+  // Fills `m` (m and n entries, kkt.h's convention) and returns true if the
+  // NLP has multipliers to start from with its initial point: a
+  // transcription's NLP built from a guess that carries Duals (a
+  // refinement's later pass). False if it has none. Forwarded like Stages.
+  virtual bool InitialMultipliers(Multipliers* m) const noexcept {
+    (void)m;
+    return false;
+  }
 };
 
 // An NLP made by a transcription: it can also turn a point back into the
@@ -103,6 +122,17 @@ class TranscribedNlp : public Nlp {
   // cannot be evaluated there.
   virtual EvalStatus ToTrajectory(const double* z,
                                   Trajectory* out) const noexcept = 0;
+
+  // Fills `out` with the multipliers `m` at the point z as functions of
+  // time (Duals, trajectory.h) and returns true, if the transcription maps
+  // them; an NLP of the same transcription on another grid, built from a
+  // guess carrying them, then starts from them (InitialMultipliers). False
+  // if it has no such map.
+  virtual bool ToDuals(const double* z, const Multipliers& m,
+                       Duals* out) const noexcept {
+    (void)z, (void)m, (void)out;
+    return false;
+  }
 };
 
 // Throw this from an evaluation hook of an SDK base class for a point where

@@ -52,7 +52,7 @@
 #include "trajbench/transcription.h"
 
 // Bumped whenever any interface of the SDK changes incompatibly.
-#define TRAJBENCH_ABI_VERSION 8u
+#define TRAJBENCH_ABI_VERSION 9u
 #define TRAJBENCH_ENTRY_POINT_NAME "trajbench_plugin_descriptor"
 
 #define TRAJBENCH_STR_IMPL(x) #x
@@ -88,10 +88,10 @@
   TRAJBENCH_STR(EIGEN_WORLD_VERSION) \
   "." TRAJBENCH_STR(EIGEN_MAJOR_VERSION) "." TRAJBENCH_STR(EIGEN_MINOR_VERSION)
 // E.g. "gcc-12.2;libstdc++-cxx11abi1;eigen-3.4.0;ndebug;cxx202002".
-#define TRAJBENCH_BUILD_TAG                                      \
-  TRAJBENCH_COMPILER_TAG                                         \
-      ";" TRAJBENCH_STDLIB_TAG ";eigen-" TRAJBENCH_EIGEN_VERSION \
-      ";" TRAJBENCH_NDEBUG_TAG ";cxx" TRAJBENCH_STR(__cplusplus)
+#define TRAJBENCH_BUILD_TAG                                  \
+  TRAJBENCH_COMPILER_TAG                                     \
+  ";" TRAJBENCH_STDLIB_TAG ";eigen-" TRAJBENCH_EIGEN_VERSION \
+  ";" TRAJBENCH_NDEBUG_TAG ";cxx" TRAJBENCH_STR(__cplusplus)
 
 extern "C" {
 

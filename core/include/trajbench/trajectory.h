@@ -52,6 +52,37 @@ enum class ControlInterpolation {
 std::string_view StateInterpolationName(StateInterpolation s);
 std::string_view ControlInterpolationName(ControlInterpolation c);
 
+// A solution's NLP multipliers as functions of time, in the form a
+// transcription's NLP on another grid can start from (a refinement's warm
+// start; TranscribedNlp::ToDuals, Nlp::InitialMultipliers). Each series
+// holds `width` values per time, times in seconds and nondecreasing; it is
+// linear between its times and constant beyond them. A transcription maps
+// only its own Duals: their meaning follows its discretization.
+struct DualSeries {
+  int width = 0;
+  std::vector<double> t;
+  std::vector<double> values;  // values[i * width + j], t.size() * width.
+  bool empty() const { return t.empty(); }
+  // The series at `time` into out[0 .. width). Precondition: !empty().
+  void At(double time, double* out) const;
+};
+
+struct Duals {
+  // The costate estimate p(t), nx wide.
+  DualSeries costate;
+  // The path constraints' multipliers per second, num_path wide.
+  DualSeries path;
+  // Per second, the bound multipliers z_upper - z_lower of the states and
+  // controls at the points inside the horizon, nx + nu wide.
+  DualSeries bounds;
+  // z_upper - z_lower of the first and the last point's states and
+  // controls (nx + nu each: the boundary conditions' multipliers, point
+  // masses rather than densities) and of a free final time (1 entry, or
+  // none).
+  std::vector<double> first, last, final_time;
+  bool empty() const { return costate.empty(); }
+};
+
 struct Trajectory {
   int nx = 0;  // State dimension.
   int nu = 0;  // Control dimension.
@@ -89,6 +120,9 @@ struct Trajectory {
   bool lagrange_control_first = true;
   bool lagrange_control_last = true;
   static constexpr int kMaxSegmentKnots = 64;
+  // The multipliers of the solution this trajectory came from, where the
+  // host asked its transcription for them (a refinement); else empty.
+  Duals duals;
 
   int num_knots() const { return static_cast<int>(t.size()); }
   double initial_time() const { return t.front(); }

@@ -152,8 +152,8 @@ std::string_view FieldOriginName(FieldOrigin origin);
   X(nlp_jacobian_nonzeros, kInteger, kRun, "-", "structural nonzeros of the constraint Jacobian") \
   X(nlp_hessian_nonzeros, kInteger, kRun, "-", "structural nonzeros of the Lagrangian's Hessian (lower triangle)") \
   X(refine_converged, kBool, kRun, "-", "the last pass's mesh_error is at or below the refinement's tolerance and no interval violates the bounds or path constraints between its points; null without refinement") \
-  X(refine_stop, kText, kRun, "-", "why refinement stopped: tolerance, violation_between (the mesh error met, the violation between the points not halving), max_passes, max_intervals, not_collocation, no_mesh_error, error (a solved pass without a trajectory), or the status of the pass that did not solve") \
-  X(refine_passes, kJson, kRun, "-", "one object per pass (pass, intervals, knots, degrees where the transcription takes them per interval, variables, status, objective, mesh_error, violation (between the points, the largest), iterations, time); the run's other fields are the last pass's (list)") \
+  X(refine_stop, kText, kRun, "-", "why refinement stopped: tolerance, violation_between (the mesh error met, the violation between the points not falling by a quarter in a pass), max_passes, max_intervals, not_collocation, no_mesh_error, error (a solved pass without a trajectory), or the status of the pass that did not solve") \
+  X(refine_passes, kJson, kRun, "-", "one object per pass (pass, intervals, knots, degrees where the transcription takes them per interval, variables, status, objective, mesh_error, violation (between the points, the largest), iterations, warm_multipliers (whether the pass started from the previous pass's multipliers), time); the run's other fields are the last pass's (list)") \
   X(refine_time, kReal, kRun, "s", "wall time of every pass's setup, initializer and solve") \
   X(resolved_options, kJson, kRun, "-", "every option of every plugin role, defaults included ({role: {key: value}})") \
   X(solver_settings, kJson, kRun, "-", "what the solver ran with, by its own names (object)") \

@@ -71,6 +71,9 @@ class TimedNlp final : public Nlp {
   const char* last_error() const noexcept override {
     return inner_.last_error();
   }
+  bool InitialMultipliers(Multipliers* m) const noexcept override {
+    return inner_.InitialMultipliers(m);
+  }
   bool Stages(StageView* view) const noexcept override {
     return inner_.Stages(view);
   }
@@ -260,6 +263,10 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec,
       return r;
     }
     r.nlp_dims = nlp->dims();
+    {
+      Multipliers start;
+      r.warm_multipliers = nlp->InitialMultipliers(&start);
+    }
     if (solver_rec.max_variables > 0 &&
         r.nlp_dims.n > solver_rec.max_variables) {
       return skip(fmt::format(
@@ -318,6 +325,13 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec,
           std::string("the transcription could not build the trajectory: ") +
           nlp->last_error();
       return r;
+    }
+    // A refinement's next pass starts from the multipliers too, where the
+    // solver gives them and the transcription maps them.
+    if (spec.refine && !solved.multipliers.empty() &&
+        !nlp->ToDuals(solved.z.data(), solved.multipliers,
+                      &r.trajectory.duals)) {
+      r.trajectory.duals = Duals{};
     }
     r.metrics = ComputeMetrics(*problem, r.trajectory, spec.metric_options);
     r.tau = grid.tau;
@@ -403,6 +417,10 @@ PluginOption ParsePluginOption(const std::string& o) {
 
 namespace {
 
+// Refinement for a violation between the points goes on while the
+// violation falls to this fraction of the previous pass's or below.
+constexpr double kViolationFall = 0.75;
+
 // The mesh of a result: its grid, and its per-interval degrees where the
 // transcription takes them (option `degrees`; empty, `degree` on every
 // interval). Throws UsageError for degrees that are not integers.
@@ -472,6 +490,7 @@ void Refine(const Registry& registry, RunResult* result) {
         {"violation", r.mesh_violations.empty() ? nlohmann::json(nullptr)
                                                 : RealToJson(violation)},
         {"iterations", r.iterations},
+        {"warm_multipliers", r.warm_multipliers},
         {"time", time}};
     if (!mesh.degrees.empty()) record["degrees"] = mesh.degrees;
     out.passes.push_back(std::move(record));
@@ -502,10 +521,13 @@ void Refine(const Registry& registry, RunResult* result) {
       // Splitting need not shrink an overshoot: an interpolant across a
       // control's jump overshoots by a fraction of the jump whatever the
       // interval's length, until the jump falls at a knot. Refinement for
-      // the violation goes on while it halves from one pass to the next
-      // (a first pass, with none before it, gets one try).
+      // the violation goes on while it falls by a quarter or more from one
+      // pass to the next (a first pass, with none before it, gets one try):
+      // an overshoot across a jump stays about the same (ratios near 1),
+      // a converging one falls faster (goddard-rocket under ph: 0.51, then
+      // 0.014; a halving rule stopped it at the 0.51).
       if (!std::isnan(previous_violation) &&
-          !(violation <= 0.5 * previous_violation)) {
+          !(violation <= kViolationFall * previous_violation)) {
         out.stop = "violation_between";
         break;
       }

@@ -112,6 +112,9 @@ struct RunResult {
   // The same grid's intervals' violation of the bounds and path
   // constraints between the method's points (MeshViolations).
   std::vector<double> mesh_violations;
+  // Whether the NLP started from multipliers (a refinement's later pass
+  // whose transcription maps them, Nlp::InitialMultipliers).
+  bool warm_multipliers = false;
   // Set when the request asked for refinement; the rest of the result is
   // the last pass's, the initial guess's fields the first pass's.
   std::optional<RefineOutcome> refine;

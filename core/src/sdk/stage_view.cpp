@@ -72,6 +72,31 @@ class StagedNlp final : public TranscribedNlp {
     *view = view_;
     return true;
   }
+  // Multipliers cross the wrapper in its row order, and in the inner NLP's
+  // inside it.
+  bool InitialMultipliers(Multipliers* m) const noexcept override {
+    if (!inner_->InitialMultipliers(m)) return false;
+    if (m->constraints.size() != row_of_.size()) return false;
+    std::vector<double> inner = std::move(m->constraints);
+    m->constraints.resize(row_of_.size());
+    for (size_t r = 0; r < row_of_.size(); ++r) {
+      m->constraints[row_of_[r]] = inner[r];
+    }
+    return true;
+  }
+  bool ToDuals(const double* z, const Multipliers& m,
+               Duals* out) const noexcept override {
+    if (m.constraints.size() != row_of_.size()) return false;
+    try {
+      Multipliers inner = m;
+      for (size_t r = 0; r < row_of_.size(); ++r) {
+        inner.constraints[r] = m.constraints[row_of_[r]];
+      }
+      return inner_->ToDuals(z, inner, out);
+    } catch (const std::bad_alloc&) {
+      return false;
+    }
+  }
 
  private:
   std::unique_ptr<TranscribedNlp> inner_;

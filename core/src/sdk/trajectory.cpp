@@ -8,6 +8,24 @@
 
 namespace trajbench {
 
+void DualSeries::At(double time, double* out) const {
+  // The first time after `time`: the series is constant before t.front()
+  // and from t.back() on, linear in between (equal times, a jump, take the
+  // later value).
+  const auto next = std::upper_bound(t.begin(), t.end(), time);
+  const int j = static_cast<int>(next - t.begin());
+  const int n = static_cast<int>(t.size());
+  if (j == 0 || j == n) {
+    const double* v = &values[(j == 0 ? 0 : n - 1) * width];
+    std::copy(v, v + width, out);
+    return;
+  }
+  const double a = (time - t[j - 1]) / (t[j] - t[j - 1]);
+  for (int i = 0; i < width; ++i) {
+    out[i] = (1 - a) * values[(j - 1) * width + i] + a * values[j * width + i];
+  }
+}
+
 std::string_view StateInterpolationName(StateInterpolation s) {
   switch (s) {
     case StateInterpolation::kLinear:

@@ -22,6 +22,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -72,9 +73,29 @@ class Adapter final : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Index, bool init_x, Number* x, bool, Number*, Number*,
-                          Index, bool, Number*) override {
+  // Ipopt asks for multipliers when warm_start_init_point is set: the
+  // NLP's (Nlp::InitialMultipliers), or zeros if it has none (Ipopt then
+  // pushes the bound multipliers off zero, warm_start_mult_bound_push).
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z,
+                          Number* z_l, Number* z_u, Index m, bool init_lambda,
+                          Number* lambda) override {
     if (init_x) nlp_.InitialPoint(x);
+    if (!init_z && !init_lambda) return true;
+    Multipliers start;
+    const bool has = nlp_.InitialMultipliers(&start) &&
+                     static_cast<Index>(start.lower.size()) == n &&
+                     static_cast<Index>(start.upper.size()) == n &&
+                     static_cast<Index>(start.constraints.size()) == m;
+    if (init_z) {
+      for (Index j = 0; j < n; ++j) {
+        z_l[j] = has ? start.lower[j] : 0.0;
+        z_u[j] = has ? start.upper[j] : 0.0;
+      }
+    }
+    if (init_lambda) {
+      for (Index i = 0; i < m; ++i)
+        lambda[i] = has ? start.constraints[i] : 0.0;
+    }
     return true;
   }
 
@@ -331,6 +352,7 @@ class IpoptSolver final : public SolverBase {
         "interior-point NLP solver (COIN-OR Ipopt), sparse, exact or "
         "limited-memory Hessian";
     m.capabilities = 0;  // Sparse; works with or without a Hessian.
+    constexpr double kInf = std::numeric_limits<double>::infinity();
     m.options = {
         {"print_level",
          OptionType::kInt,
@@ -347,6 +369,33 @@ class IpoptSolver final : public SolverBase {
          "mumps",
          "sparse symmetric indefinite solver (Debian's Ipopt has MUMPS)",
          {}},
+        // Not Ipopt's own: how to start where the NLP brings multipliers.
+        {"warm_start",
+         OptionType::kString,
+         "multipliers",
+         "where the NLP has multipliers to start from (a refinement's later "
+         "pass): multipliers (Ipopt's warm_start_init_point with them, "
+         "mu_init = warm_start_mu, both warm-start pushes = "
+         "warm_start_push) or none (the point only)",
+         {"multipliers", "none"}},
+        {"warm_start_mu",
+         OptionType::kDouble,
+         "1e-6",
+         "mu_init of a warm start (the README's mesh refinement section "
+         "has the measurements)",
+         {},
+         0.0,
+         kInf,
+         true},
+        {"warm_start_push",
+         OptionType::kDouble,
+         "1e-6",
+         "warm_start_bound_push and warm_start_mult_bound_push of a warm "
+         "start",
+         {},
+         0.0,
+         kInf,
+         true},
     };
     m.validate_extra_option = &ValidateIpoptOption;
     return m;
@@ -394,7 +443,18 @@ class IpoptSolver final : public SolverBase {
       // Ipopt 3.11 limits CPU time only; the harness enforces wall time.
       set("max_cpu_time", num(settings.max_wall_time));
     }
-    for (const auto& [k, v] : options_.values()) set(k, v);
+    for (const auto& [k, v] : options_.values()) {
+      if (!k.starts_with("warm_start")) set(k, v);
+    }
+    Multipliers start;
+    if (options_.GetString("warm_start") == "multipliers" &&
+        nlp.InitialMultipliers(&start)) {
+      set("warm_start_init_point", "yes");
+      set("mu_init", num(options_.GetDouble("warm_start_mu")));
+      set("warm_start_bound_push", num(options_.GetDouble("warm_start_push")));
+      set("warm_start_mult_bound_push",
+          num(options_.GetDouble("warm_start_push")));
+    }
     if (!nlp.has_hessian() &&
         options_.GetString("hessian_approximation") == "exact") {
       set("hessian_approximation", "limited-memory");

@@ -1,6 +1,9 @@
 #include "collocation_nlp.h"
 
+#include <Eigen/Sparse>
 #include <algorithm>
+#include <cmath>
+#include <numeric>
 #include <set>
 #include <stdexcept>
 
@@ -188,6 +191,203 @@ CollocationNlp::CollocationNlp(const Problem& problem, Layout layout,
       double& u = z0_[p * w_ + nx_ + j];
       u = std::clamp(u, info_.u_lower[j], info_.u_upper[j]);
     }
+  }
+  DualWeights();
+  if (!guess.duals.empty()) StartMultipliers(guess.duals, gspan);
+}
+
+void CollocationNlp::DualWeights() {
+  const int S = static_cast<int>(layout_.sites.size());
+  rate_row_.assign(S, -1);
+  for (int s = 0; s < S; ++s) {
+    if (site_rate_terms_[s].empty()) continue;
+    double weight = layout_.sites[s].quad;
+    if (!(weight > 0)) {
+      weight = 0;
+      for (int k : site_rate_terms_[s]) {
+        weight += std::abs(layout_.rate_terms[k].coef);
+      }
+    }
+    rate_row_[s] = static_cast<int>(rate_sites_.size());
+    rate_sites_.push_back(s);
+    rate_weight_.push_back(weight);
+  }
+  // Trapezoid weights of increasing normalized times.
+  auto trapezoid = [](const std::vector<double>& tau, int k) {
+    const int n = static_cast<int>(tau.size());
+    if (n < 2) return 1.0;
+    return 0.5 * (tau[std::min(k + 1, n - 1)] - tau[std::max(k - 1, 0)]);
+  };
+  std::vector<double> path_tau;
+  for (int s : path_sites_) path_tau.push_back(layout_.sites[s].tau);
+  path_weight_.clear();
+  for (size_t k = 0; k < path_sites_.size(); ++k) {
+    const double quad = layout_.sites[path_sites_[k]].quad;
+    path_weight_.push_back(quad > 0 ? quad
+                                    : trapezoid(path_tau, static_cast<int>(k)));
+  }
+  point_weight_.clear();
+  for (int p = 0; p < layout_.num_points; ++p) {
+    point_weight_.push_back(trapezoid(layout_.point_tau, p));
+  }
+}
+
+bool CollocationNlp::BlocksFromRates(const std::vector<double>& b,
+                                     std::vector<double>* lambda) const {
+  // min ||A lambda - b|| per state component, A the rate sites' weights of
+  // the blocks, by the normal equations: A is banded and well scaled (its
+  // entries are the scheme's quadrature weights).
+  const int R = static_cast<int>(rate_sites_.size());
+  const int B = layout_.num_blocks;
+  std::vector<Eigen::Triplet<double>> entries;
+  for (const RateTerm& t : layout_.rate_terms) {
+    entries.emplace_back(rate_row_[t.site], t.block, t.coef);
+  }
+  Eigen::SparseMatrix<double> A(R, B);
+  A.setFromTriplets(entries.begin(), entries.end());
+  Eigen::SparseMatrix<double> normal = A.transpose() * A;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(normal);
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::VectorXd d = ldlt.vectorD();
+  if (d.size() == 0 || !(d.minCoeff() > 1e-12 * d.cwiseAbs().maxCoeff())) {
+    return false;
+  }
+  lambda->assign(B * nx_, 0.0);
+  Eigen::VectorXd rhs(R);
+  for (int i = 0; i < nx_; ++i) {
+    for (int r = 0; r < R; ++r) rhs[r] = b[r * nx_ + i];
+    const Eigen::VectorXd x = ldlt.solve(A.transpose() * rhs);
+    for (int k = 0; k < B; ++k) (*lambda)[k * nx_ + i] = x[k];
+  }
+  return true;
+}
+
+void CollocationNlp::StartMultipliers(const Duals& duals, double span) {
+  const int P = layout_.num_points;
+  const double t0 = t0_;
+  if (duals.costate.width != nx_ ||
+      (nc_ > 0 && !duals.path.empty() && duals.path.width != nc_) ||
+      (!duals.bounds.empty() && duals.bounds.width != w_) ||
+      static_cast<int>(duals.first.size()) != w_ ||
+      static_cast<int>(duals.last.size()) != w_) {
+    return;
+  }
+  std::vector<double> b(rate_sites_.size() * nx_);
+  for (size_t r = 0; r < rate_sites_.size(); ++r) {
+    duals.costate.At(t0 + layout_.sites[rate_sites_[r]].tau * span,
+                     &b[r * nx_]);
+    for (int i = 0; i < nx_; ++i) b[r * nx_ + i] *= rate_weight_[r];
+  }
+  Multipliers m;
+  if (!BlocksFromRates(b, &m.constraints)) return;
+  m.constraints.resize(dims_.m, 0.0);
+  if (nc_ > 0 && !duals.path.empty()) {
+    for (size_t k = 0; k < path_sites_.size(); ++k) {
+      double* nu = &m.constraints[PathRow(static_cast<int>(k))];
+      duals.path.At(t0 + layout_.sites[path_sites_[k]].tau * span, nu);
+      for (int j = 0; j < nc_; ++j) nu[j] *= path_weight_[k] * span;
+    }
+  }
+  // z_upper - z_lower, split by its sign.
+  std::vector<double> v(dims_.n, 0.0);
+  for (int p = 1; p + 1 < P && !duals.bounds.empty(); ++p) {
+    duals.bounds.At(t0 + layout_.point_tau[p] * span, &v[p * w_]);
+    for (int j = 0; j < w_; ++j) v[p * w_ + j] *= point_weight_[p] * span;
+  }
+  std::copy(duals.first.begin(), duals.first.end(), v.begin());
+  std::copy(duals.last.begin(), duals.last.end(), v.begin() + (P - 1) * w_);
+  if (free_ && duals.final_time.size() == 1) v[t_index_] = duals.final_time[0];
+  m.lower.resize(dims_.n);
+  m.upper.resize(dims_.n);
+  for (int j = 0; j < dims_.n; ++j) {
+    m.lower[j] = std::max(0.0, -v[j]);
+    m.upper[j] = std::max(0.0, v[j]);
+  }
+  m0_ = std::move(m);
+}
+
+bool CollocationNlp::InitialMultipliers(Multipliers* m) const noexcept {
+  if (m0_.empty()) return false;
+  try {
+    *m = m0_;
+  } catch (const std::bad_alloc&) {
+    return false;
+  }
+  return true;
+}
+
+bool CollocationNlp::ToDuals(const double* z, const Multipliers& m,
+                             Duals* out) const noexcept {
+  const int P = layout_.num_points;
+  if (static_cast<int>(m.constraints.size()) != dims_.m) return false;
+  const bool bounds = static_cast<int>(m.lower.size()) == dims_.n &&
+                      static_cast<int>(m.upper.size()) == dims_.n;
+  try {
+    const double span = Span(z);
+    // m_s per rate site, then p = m_s / weight.
+    const int R = static_cast<int>(rate_sites_.size());
+    std::vector<double> rates(R * nx_, 0.0);
+    for (const RateTerm& t : layout_.rate_terms) {
+      double* ms = &rates[rate_row_[t.site] * nx_];
+      for (int i = 0; i < nx_; ++i) {
+        ms[i] += t.coef * m.constraints[t.block * nx_ + i];
+      }
+    }
+    // Only a map that a new NLP can invert is worth giving.
+    std::vector<double> check;
+    if (!BlocksFromRates(rates, &check)) return false;
+    Duals d;
+    // The series in time order (sites need not be).
+    auto series = [&](int width, const std::vector<double>& tau,
+                      const std::vector<double>& values, DualSeries* to) {
+      std::vector<int> order(tau.size());
+      std::iota(order.begin(), order.end(), 0);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return tau[a] < tau[b]; });
+      to->width = width;
+      for (int k : order) {
+        to->t.push_back(t0_ + tau[k] * span);
+        to->values.insert(to->values.end(), values.begin() + k * width,
+                          values.begin() + (k + 1) * width);
+      }
+    };
+    std::vector<double> tau;
+    for (int r = 0; r < R; ++r) {
+      tau.push_back(layout_.sites[rate_sites_[r]].tau);
+      for (int i = 0; i < nx_; ++i) rates[r * nx_ + i] /= rate_weight_[r];
+    }
+    series(nx_, tau, rates, &d.costate);
+    if (nc_ > 0) {
+      tau.clear();
+      std::vector<double> nu;
+      for (size_t k = 0; k < path_sites_.size(); ++k) {
+        tau.push_back(layout_.sites[path_sites_[k]].tau);
+        for (int j = 0; j < nc_; ++j) {
+          nu.push_back(m.constraints[PathRow(static_cast<int>(k)) + j] /
+                       (path_weight_[k] * span));
+        }
+      }
+      series(nc_, tau, nu, &d.path);
+    }
+    auto net = [&](int j) { return bounds ? m.upper[j] - m.lower[j] : 0.0; };
+    tau.clear();
+    std::vector<double> v;
+    for (int p = 1; p + 1 < P; ++p) {
+      tau.push_back(layout_.point_tau[p]);
+      for (int j = 0; j < w_; ++j) {
+        v.push_back(net(p * w_ + j) / (point_weight_[p] * span));
+      }
+    }
+    series(w_, tau, v, &d.bounds);
+    for (int j = 0; j < w_; ++j) {
+      d.first.push_back(net(j));
+      d.last.push_back(net((P - 1) * w_ + j));
+    }
+    if (free_) d.final_time.push_back(net(t_index_));
+    *out = std::move(d);
+    return true;
+  } catch (const std::exception&) {
+    return false;
   }
 }
 

@@ -25,6 +25,19 @@
 //   d2G/dy2 = H_yy,  d2G/dy dt_f = psi_y + tau_s H_yt,
 //   d2G/dt_f^2 = 2 tau_s psi_t + tau_s^2 H_tt,
 // and chain rule through the linear map y_s = a0 z_p0 + a1 z_p1.
+//
+// Multipliers in time (ToDuals). In the Lagrangian the rates f_s weigh
+// S m_s, where a smooth costate p weighs them S quad_s p(t_s) (the
+// quadrature of p^T f), so p(t_s) = m_s / quad_s at every site with rate
+// terms: for Radau this is the costate estimate lambda_i / w_i of Garg et
+// al. (2010, Automatica 46(11), 1843-1851). A new NLP takes the block
+// multipliers that make m_s = quad_s p(t_s) hold at its sites, by least
+// squares where they outnumber the blocks; where the rates do not determine
+// the blocks (Legendre-Gauss, whose end rows have no site of their own) it
+// has no map. Path multipliers and the bound multipliers of the inner
+// points are densities per second (by the site's quad, by the points'
+// trapezoid weights); the first and last point's, and t_f's, carry over as
+// they are.
 #ifndef TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_COLLOCATION_NLP_H_
 #define TRAJBENCH_PLUGINS_TRANSCRIPTIONS_COMMON_COLLOCATION_NLP_H_
 
@@ -108,6 +121,9 @@ class CollocationNlp final : public TranscribedNlp {
   const char* last_error() const noexcept override { return error_.c_str(); }
   EvalStatus ToTrajectory(const double* z,
                           Trajectory* out) const noexcept override;
+  bool ToDuals(const double* z, const Multipliers& m,
+               Duals* out) const noexcept override;
+  bool InitialMultipliers(Multipliers* m) const noexcept override;
 
   int width() const { return w_; }
 
@@ -119,6 +135,17 @@ class CollocationNlp final : public TranscribedNlp {
   EvalStatus EvalSites(const double* z, bool derivatives);
   EvalStatus Fail(EvalStatus s);
   int PathRow(int path_index) const;
+  // The weights of the multiplier map: per site with rate terms its quad
+  // (or, where it has none, the sum of its |coef|); per path site its quad
+  // (or its trapezoid weight among the path sites); per point its
+  // trapezoid weight. All per unit S.
+  void DualWeights();
+  // The block multipliers whose rates best give b (nx per rate site):
+  // false if the rates do not determine them.
+  bool BlocksFromRates(const std::vector<double>& b,
+                       std::vector<double>* lambda) const;
+  // The initial multipliers from the guess's Duals.
+  void StartMultipliers(const Duals& duals, double span);
   // Offset of the dense nx x w Jacobian block (block r, point p).
   int JacOffset(int r, int p) const;
   // Offset of the Hessian block (p_hi, p_lo), p_hi >= p_lo.
@@ -153,6 +180,10 @@ class CollocationNlp final : public TranscribedNlp {
   // The Jacobian offsets of the state terms, and of the rate terms' points
   // (2 per term: p0, p1; -1 where there is none).
   std::vector<int> state_term_offset_, rate_term_offset_;
+  std::vector<int> rate_sites_;  // Sites with rate terms, in site order.
+  std::vector<int> rate_row_;    // Per site, its index in rate_sites_ or -1.
+  std::vector<double> rate_weight_, path_weight_, point_weight_;
+  Multipliers m0_;  // From the guess's Duals; empty without.
   // Workspace, allocated once.
   std::vector<double> y_, ts_, f_, fjac_, l_, lgrad_, c_, cjac_, h_, th_, tg_,
       m_, psi_;
