@@ -13,3 +13,11 @@ target_link_libraries(trajbench_run_overhead_benchmark PRIVATE
 target_compile_definitions(trajbench_run_overhead_benchmark PRIVATE
   TRAJBENCH_BINARY="$<TARGET_FILE:trajbench>")
 add_dependencies(trajbench_run_overhead_benchmark trajbench)
+
+# The interior point's KKT factorization through the stage view, alone
+# (kkt_benchmark.cpp).
+add_executable(trajbench_kkt_benchmark kkt_benchmark.cpp)
+target_link_libraries(trajbench_kkt_benchmark PRIVATE trajbench_host
+                      trajbench_block_kkt trajbench_warnings benchmark::benchmark)
+target_compile_definitions(trajbench_kkt_benchmark PRIVATE
+  TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}")

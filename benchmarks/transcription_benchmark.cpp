@@ -13,6 +13,7 @@
 
 #include <random>
 
+#include "build_plugins.h"
 #include "host/loader.h"
 #include "trajbench/stage_view.h"
 
@@ -49,14 +50,7 @@ const std::vector<Variant>& Variants() {
   return v;
 }
 
-const host::Registry& Plugins() {
-  static const host::Registry* r = [] {
-    auto* reg = new host::Registry;
-    reg->LoadDirectory(TRAJBENCH_PLUGIN_DIR);
-    return reg;
-  }();
-  return *r;
-}
+using benchmarks::Plugins;
 
 struct Fixture {
   host::Instance<Problem> problem;
