@@ -84,7 +84,8 @@ add_executable(trajbench_tests
   integrator_test.cpp
   refine_test.cpp
   dual_map_test.cpp
-  block_kkt_test.cpp)
+  block_kkt_test.cpp
+  stagewise_ip_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
                       trajbench_collocation trajbench_block_kkt trajbench_warnings SQLite::SQLite3

@@ -188,7 +188,8 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"cartpole", "direct-transcription", {}},
         Case{"cartpole", "orthogonal-collocation", {}},
         Case{"goddard-rocket", "hermite-simpson", {}},
-        Case{"brachistochrone", "multiple-shooting", {}}),
+        Case{"brachistochrone", "multiple-shooting", {}},
+        Case{"brachistochrone", "hermite-simpson", {}}),
     Name);
 
 }  // namespace

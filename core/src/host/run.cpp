@@ -288,6 +288,12 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec,
     // violations and obstacle clearance, from the trajectory alone. After
     // the solve, so that no timed phase includes it.
     r.guess_metrics = ComputeMetrics(*problem, guess, spec.metric_options);
+    // A solver that cannot take this NLP (no stage view, say) skips it,
+    // with its reason.
+    if (solved.status == SolveStatus::kSkipped) {
+      r.solver_settings = std::move(solved.settings);
+      return skip(Describe(solver_rec) + ": " + solved.native_message);
+    }
     r.status = solved.status;
     r.native_code = solved.native_code;
     r.native_message = solved.native_message;

@@ -26,18 +26,20 @@ void DenseLdlt::Factorize(const Eigen::Ref<const Eigen::MatrixXd>& a,
   offdiag_.resize(n);
   swap_.resize(n);
   step_.resize(n);
-  double amax = 0;
+  // Each row's largest entry: a pivot is zero relative to its own row's
+  // scale (a KKT matrix's rows differ by orders of magnitude).
+  scale_.setZero(n);
   for (int j = 0; j < n; ++j) {
     for (int i = j; i < n; ++i) {
       work_(i, j) = work_(j, i) = a(i, j);
-      amax = std::max(amax, std::abs(a(i, j)));
+      scale_[i] = std::max(scale_[i], std::abs(a(i, j)));
+      scale_[j] = std::max(scale_[j], std::abs(a(i, j)));
     }
   }
   l_.setIdentity();
   offdiag_.setZero();
   std::fill(step_.begin(), step_.end(), 0);
   inertia_ = Inertia{};
-  const double tiny = zero_tolerance * amax;
   // Bunch and Kaufman's pivot choice (Golub and Van Loan, alg. 4.4.4).
   const double alpha = (1 + std::sqrt(17.0)) / 8;
   auto& w = work_;
@@ -52,7 +54,7 @@ void DenseLdlt::Factorize(const Eigen::Ref<const Eigen::MatrixXd>& a,
         imax = i;
       }
     }
-    if (std::max(absakk, colmax) <= tiny) {
+    if (std::max(absakk, colmax) <= zero_tolerance * scale_[k]) {
       // A zero column: a zero pivot, nothing to eliminate.
       swap_[k] = k;
       step_[k] = 1;
@@ -83,12 +85,13 @@ void DenseLdlt::Factorize(const Eigen::Ref<const Eigen::MatrixXd>& a,
       w.row(kk).swap(w.row(kp));
       w.col(kk).swap(w.col(kp));
       for (int j = 0; j < k; ++j) std::swap(l_(kk, j), l_(kp, j));
+      std::swap(scale_[kk], scale_[kp]);
     }
     if (kstep == 1) {
       const double d = w(k, k);
       diag_[k] = d;
       step_[k] = 1;
-      if (std::abs(d) <= tiny) {
+      if (std::abs(d) <= zero_tolerance * scale_[k]) {
         ++inertia_.zero;
       } else if (d > 0) {
         ++inertia_.positive;
@@ -111,7 +114,8 @@ void DenseLdlt::Factorize(const Eigen::Ref<const Eigen::MatrixXd>& a,
       if (det < 0) {
         ++inertia_.positive;
         ++inertia_.negative;
-      } else if (std::abs(det) <= tiny * tiny) {
+      } else if (std::abs(det) <=
+                 zero_tolerance * zero_tolerance * scale_[k] * scale_[k + 1]) {
         ++inertia_.zero;
         ++(d11 + d22 > 0 ? inertia_.positive : inertia_.negative);
       } else {

@@ -41,7 +41,8 @@ class DenseLdlt {
   // Room for matrices up to `capacity` rows.
   explicit DenseLdlt(int capacity = 0);
   // Factorizes the symmetric `a` (only its lower triangle is read). A pivot
-  // of magnitude at most zero_tolerance * max|a_ij| counts as zero.
+  // of magnitude at most zero_tolerance times its row's largest entry in
+  // `a` counts as zero.
   void Factorize(const Eigen::Ref<const Eigen::MatrixXd>& a,
                  double zero_tolerance = 1e-20);
   const Inertia& inertia() const { return inertia_; }
@@ -54,6 +55,7 @@ class DenseLdlt {
   int n_ = 0;
   Eigen::MatrixXd work_, l_;
   Eigen::VectorXd diag_, offdiag_;  // D: diagonal, and the 2 x 2 blocks'.
+  Eigen::VectorXd scale_;           // Per row of P A, its largest |entry|.
   // P as the interchanges of the elimination, in order: row i with row
   // swap_[i] (LAPACK's ipiv).
   std::vector<int> swap_;
