@@ -391,7 +391,8 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
                s_phi = 2.3, eta_phi = 1e-8, kappa_soc = 0.99,
                gamma_alpha = 0.05, kappa_sigma = 1e10;
 
-  int iter = 0, factorizations = 0;
+  int iter = 0, factorizations = 0, wrong_inertia_streak = 0;
+  bool hessian_degenerate = false;
   double alpha_primal = 0, alpha_dual = 0;
   for (;; ++iter) {
     const Errors e0 = errors(0);
@@ -457,7 +458,16 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
       r_s[r] = -y[r] + barrier;
     }
     // Inertia correction (algorithm IC).
-    double delta_w = 0, delta_c = 0;
+    // Ipopt's degeneracy heuristic (its PDPerturbationHandler,
+    // degen_iters_max = 3): once the unregularized matrix has had the
+    // wrong inertia in three consecutive iterations, the Hessian counts as
+    // degenerate, and every later iteration starts from a third of the
+    // last regularization instead of a futile factorization without.
+    double delta_w = hessian_degenerate && delta_w_last > 0
+                         ? std::max(1e-20, delta_w_last / 3)
+                         : 0,
+           delta_c = 0;
+    const bool tried_unregularized = delta_w == 0;
     bool factorized = false;
     for (int attempt = 0; attempt < 60; ++attempt) {
       for (int j = 0; j < n; ++j) dwv[j] = fixed[j] ? 1.0 : dw[j] + delta_w;
@@ -488,6 +498,10 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
       break;
     }
     if (delta_w > 0) delta_w_last = delta_w;
+    if (tried_unregularized) {
+      wrong_inertia_streak = delta_w > 0 ? wrong_inertia_streak + 1 : 0;
+      hessian_degenerate = wrong_inertia_streak >= 3;
+    }
     // The step.
     // The step for the constraint residual c_rhs (c, or a second-order
     // correction's), the gradient part rhs_x being the same.
