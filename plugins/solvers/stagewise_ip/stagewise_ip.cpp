@@ -121,6 +121,28 @@ class StagewiseIp final : public SolverBase {
 // fraction to the boundary keeps them positive; rounding may not).
 double Slack(double v) { return std::max(v, 1e-300); }
 
+// Of v in [lo, hi] with bound multipliers z_lo, z_hi, over the finite
+// sides: Sigma = z_lo / (v - lo) + z_hi / (hi - v), and the log barrier's
+// derivative -mu / (v - lo) + mu / (hi - v) (eq. 13).
+void BarrierTerms(double v, double lo, double hi, double z_lo, double z_hi,
+                  double mu, double* sigma, double* gradient) {
+  *sigma = *gradient = 0;
+  if (Finite(lo)) {
+    *sigma += z_lo / Slack(v - lo);
+    *gradient -= mu / Slack(v - lo);
+  }
+  if (Finite(hi)) {
+    *sigma += z_hi / Slack(hi - v);
+    *gradient += mu / Slack(hi - v);
+  }
+}
+
+// The step of a bound multiplier z whose slack to its bound is `slack`,
+// when the slack moves by d (eq. 12): (mu - z slack - z d) / slack.
+double MultiplierStep(double z, double slack, double d, double mu) {
+  return (mu - z * slack - z * d) / slack;
+}
+
 void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
                           SolveResult* result) {
   for (const auto& [k, v] : options_.values()) {
@@ -276,10 +298,11 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
   std::vector<double> c(m), dual_x(n), dual_s(m);
   // The residuals at the current iterate; returns false on an evaluation
   // error.
-  auto evaluate = [&]() {
-    if (!ok(nlp.EvalF(x.data(), &f)) ||
+  // With have_f_g, f and g are already those of x (the line search's).
+  auto evaluate = [&](bool have_f_g) {
+    if ((!have_f_g && (!ok(nlp.EvalF(x.data(), &f)) ||
+                       !ok(nlp.EvalG(x.data(), g.data())))) ||
         !ok(nlp.EvalGradF(x.data(), grad.data())) ||
-        !ok(nlp.EvalG(x.data(), g.data())) ||
         !ok(nlp.EvalJacobian(x.data(), jac.data())) ||
         !ok(nlp.EvalHessian(x.data(), 1.0, y.data(), hess.data()))) {
       return false;
@@ -354,10 +377,10 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
   std::vector<std::pair<double, double>> filter;
   double delta_w_last = 0;
   std::vector<double> dw(n), dc(m), dx(n), ds(m), dy(m), dzl(n), dzu(n), dvl(m),
-      dvu(m), sigma_s(m), r_s(m);
+      dvu(m), sigma_s(m), r_s(m), barrier_x(n), barrier_s(m);
   std::vector<double> xt(n), st(m), gt(m), ct(m), c_soc(m), dwv(n),
       solution(n + m), rhs_x(n), dx0(n), ds0(m), dy0(m);
-  if (!evaluate()) return fail_eval("the initial point");
+  if (!evaluate(false)) return fail_eval("the initial point");
   // The initial constraint multipliers (sec. 3.6): the least-squares ones,
   // from [I J^T; J 0] (w, y) = -(grad f - z_L + z_U, 0), kept if at most
   // constr_mult_init_max = 1000, else zero.
@@ -379,7 +402,7 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
       }
       if (largest <= 1000) {
         std::copy(solution.begin() + n, solution.end(), y.begin());
-        if (!evaluate()) return fail_eval("the initial point");
+        if (!evaluate(false)) return fail_eval("the initial point");
       }
     }
   }
@@ -425,37 +448,22 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
     }
 
     // The Newton system (eq. 13), slacks eliminated.
+    // barrier_x, barrier_s: the log barrier's gradient, kept for the line
+    // search's grad phi_mu^T d.
     for (int j = 0; j < n; ++j) {
-      double sig = 0, barrier = 0;
-      if (Finite(xl[j])) {
-        sig += zl[j] / Slack(x[j] - xl[j]);
-        barrier -= mu / Slack(x[j] - xl[j]);
-      }
-      if (Finite(xu[j])) {
-        sig += zu[j] / Slack(xu[j] - x[j]);
-        barrier += mu / Slack(xu[j] - x[j]);
-      }
+      double sig = 0;
+      BarrierTerms(x[j], xl[j], xu[j], zl[j], zu[j], mu, &sig, &barrier_x[j]);
       dw[j] = fixed[j] ? 1.0 : sig;
       // -(grad phi_mu + J^T y).
-      rhs_x[j] = fixed[j] ? 0.0 : -(dual_x[j] + zl[j] - zu[j] + barrier);
+      rhs_x[j] = fixed[j] ? 0.0 : -(dual_x[j] + zl[j] - zu[j] + barrier_x[j]);
     }
     for (int r = 0; r < m; ++r) {
-      if (eq[r]) {
-        sigma_s[r] = 0;
-        r_s[r] = 0;
-        continue;
+      sigma_s[r] = barrier_s[r] = 0;
+      if (!eq[r]) {
+        BarrierTerms(s[r], sl[r], su[r], vl[r], vu[r], mu, &sigma_s[r],
+                     &barrier_s[r]);
       }
-      double sig = 0, barrier = 0;
-      if (Finite(sl[r])) {
-        sig += vl[r] / Slack(s[r] - sl[r]);
-        barrier -= mu / Slack(s[r] - sl[r]);
-      }
-      if (Finite(su[r])) {
-        sig += vu[r] / Slack(su[r] - s[r]);
-        barrier += mu / Slack(su[r] - s[r]);
-      }
-      sigma_s[r] = sig;
-      r_s[r] = -y[r] + barrier;
+      r_s[r] = eq[r] ? 0.0 : -y[r] + barrier_s[r];
     }
     // Inertia correction (algorithm IC).
     // Ipopt's degeneracy heuristic (its PDPerturbationHandler,
@@ -523,22 +531,18 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
     auto dual_steps = [&]() {
       for (int j = 0; j < n; ++j) {
         dzl[j] = Finite(xl[j])
-                     ? (mu - zl[j] * Slack(x[j] - xl[j]) - zl[j] * dx[j]) /
-                           Slack(x[j] - xl[j])
+                     ? MultiplierStep(zl[j], Slack(x[j] - xl[j]), dx[j], mu)
                      : 0;
         dzu[j] = Finite(xu[j])
-                     ? (mu - zu[j] * Slack(xu[j] - x[j]) + zu[j] * dx[j]) /
-                           Slack(xu[j] - x[j])
+                     ? MultiplierStep(zu[j], Slack(xu[j] - x[j]), -dx[j], mu)
                      : 0;
       }
       for (int r = 0; r < m; ++r) {
         dvl[r] = !eq[r] && Finite(sl[r])
-                     ? (mu - vl[r] * Slack(s[r] - sl[r]) - vl[r] * ds[r]) /
-                           Slack(s[r] - sl[r])
+                     ? MultiplierStep(vl[r], Slack(s[r] - sl[r]), ds[r], mu)
                      : 0;
         dvu[r] = !eq[r] && Finite(su[r])
-                     ? (mu - vu[r] * Slack(su[r] - s[r]) + vu[r] * ds[r]) /
-                           Slack(su[r] - s[r])
+                     ? MultiplierStep(vu[r], Slack(su[r] - s[r]), -ds[r], mu)
                      : 0;
       }
     };
@@ -581,19 +585,8 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
     const double theta = theta_of(c);
     const double phi = phi_of(f, x, s, mu);
     double grad_phi_d = 0;
-    for (int j = 0; j < n; ++j) {
-      double gp = grad[j];
-      if (Finite(xl[j])) gp -= mu / Slack(x[j] - xl[j]);
-      if (Finite(xu[j])) gp += mu / Slack(xu[j] - x[j]);
-      grad_phi_d += gp * dx[j];
-    }
-    for (int r = 0; r < m; ++r) {
-      if (eq[r]) continue;
-      double gp = 0;
-      if (Finite(sl[r])) gp -= mu / Slack(s[r] - sl[r]);
-      if (Finite(su[r])) gp += mu / Slack(su[r] - s[r]);
-      grad_phi_d += gp * ds[r];
-    }
+    for (int j = 0; j < n; ++j) grad_phi_d += (grad[j] + barrier_x[j]) * dx[j];
+    for (int r = 0; r < m; ++r) grad_phi_d += barrier_s[r] * ds[r];
     const bool switching_possible = grad_phi_d < 0;
     auto in_filter = [&](double th, double ph) {
       for (const auto& [ft, fp] : filter) {
@@ -711,7 +704,9 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
     }
     alpha_primal = alpha;
     alpha_dual = az;
-    if (!evaluate()) {
+    f = ft;
+    g = gt;
+    if (!evaluate(true)) {
       fail_eval("an accepted point");
       break;
     }
