@@ -29,6 +29,31 @@ function(trajbench_add_plugin target)
   endif()
 endfunction()
 
+# trajbench_add_plugin_library(<target> SOURCES <src>... [LIBRARIES <lib>...])
+#
+# A static library that plugins share: position-independent (it is linked
+# into shared modules) with hidden visibility (nothing of it is exported
+# from them), its folder as its public include directory, the SDK and
+# LIBRARIES linked publicly.
+function(trajbench_add_plugin_library target)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_library(${target} STATIC ${ARG_SOURCES})
+  target_include_directories(${target} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  if(TARGET trajbench::sdk)
+    target_link_libraries(${target} PUBLIC trajbench::sdk)
+  else()
+    target_link_libraries(${target} PUBLIC trajbench_sdk)
+  endif()
+  target_link_libraries(${target} PUBLIC ${ARG_LIBRARIES})
+  if(TARGET trajbench_warnings)
+    target_link_libraries(${target} PRIVATE trajbench_warnings)
+  endif()
+  set_target_properties(${target} PROPERTIES
+    POSITION_INDEPENDENT_CODE ON
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+endfunction()
+
 # trajbench_generate_derivatives(<target> SOURCES <src>...
 #                                DIRECTORY <dir> HEADER <name>)
 #

@@ -85,10 +85,11 @@ add_executable(trajbench_tests
   refine_test.cpp
   dual_map_test.cpp
   block_kkt_test.cpp
-  stagewise_ip_test.cpp)
+  stagewise_ip_test.cpp
+  fddp_test.cpp)
 target_include_directories(trajbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajbench_tests PRIVATE trajbench_host trajbench_shooting
-                      trajbench_collocation trajbench_block_kkt trajbench_warnings SQLite::SQLite3
+                      trajbench_collocation trajbench_block_kkt trajbench_ddp_model trajbench_warnings SQLite::SQLite3
                       GTest::gtest_main)
 target_compile_definitions(trajbench_tests PRIVATE
   TRAJBENCH_PLUGIN_DIR="${TRAJBENCH_PLUGIN_OUTPUT_DIR}"

@@ -96,20 +96,10 @@ class BlockKktOf : public ::testing::TestWithParam<Case> {};
 // The block solve is backward stable after refinement and matches the
 // dense one, and the block inertia the eigenvalues'.
 TEST_P(BlockKktOf, MatchesTheDenseMatrix) {
-  const Registry& registry = testing::BuildRegistry();
-  auto problem = Registry::Create<Problem>(
-      registry.Require(PluginKind::kProblem, GetParam().problem), {});
-  auto transcription = Registry::Create<Transcription>(
-      registry.Require(PluginKind::kTranscription, GetParam().transcription),
-      GetParam().options);
-  const ProblemInfo& info = problem->info();
-  const Grid grid = Grid::Uniform(8);
-  const Trajectory guess =
-      DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
-  std::string error;
-  std::unique_ptr<TranscribedNlp> nlp(
-      transcription->Transcribe(*problem, grid, guess, &error));
-  ASSERT_NE(nlp, nullptr) << error;
+  const testing::Transcribed cell = testing::Transcribe(
+      GetParam().problem, GetParam().transcription, GetParam().options, 8);
+  ASSERT_NE(cell.nlp, nullptr) << cell.error;
+  TranscribedNlp* nlp = cell.nlp.get();
   StageView view;
   ASSERT_TRUE(nlp->Stages(&view));
   const NlpDims d = nlp->dims();

@@ -75,8 +75,8 @@ RunRecord Sample() {
   r.Set(Field::objective_gap, NAN);
   r.Set(Field::iterations, 17);
   r.Set(Field::solve_time, 0.033);
-  r.history = {{0, 1.0, 0.5, 0.25, 0.1, 0.0, 0.0},
-               {1, 0.5, NAN, 0.125, 0.01, 1.0, kInf}};
+  r.history = {{0, 1.0, 0.5, 0.25, 0.1, 0.0, 0.0, 0.0},
+               {1, 0.5, NAN, 0.125, 0.01, 1.0, kInf, 1e-4}};
   r.trajectory = {{"nx", 1},
                   {"nu", 1},
                   {"t", {0.0, 1.0}},
@@ -109,7 +109,8 @@ void ExpectSameHistory(const RunRecord& a, const RunRecord& b) {
                 same(x.primal_infeasibility, y.primal_infeasibility) &&
                 same(x.dual_infeasibility, y.dual_infeasibility) &&
                 same(x.mu, y.mu) && same(x.primal_step, y.primal_step) &&
-                same(x.dual_step, y.dual_step))
+                same(x.dual_step, y.dual_step) &&
+                same(x.regularization, y.regularization))
         << "row " << i;
   }
 }

@@ -4,7 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "host/loader.h"
+#include "trajbench/problem.h"
+#include "trajbench/transcription.h"
 
 namespace trajbench::testing {
 
@@ -29,6 +35,33 @@ inline std::vector<std::string> ProblemNames() {
     if (p.kind == PluginKind::kProblem) names.push_back(p.name);
   }
   return names;
+}
+
+// A problem of the build transcribed on the uniform grid of `intervals`
+// from its default guess. The problem and the transcription live as long
+// as the NLP (which refers to the problem).
+struct Transcribed {
+  host::Instance<Problem> problem;
+  host::Instance<Transcription> transcription;
+  std::unique_ptr<TranscribedNlp> nlp;  // Null if Transcribe failed.
+  std::string error;                    // Then why.
+};
+
+inline Transcribed Transcribe(const std::string& problem,
+                              const std::string& transcription,
+                              const host::OptionList& options, int intervals) {
+  const host::Registry& registry = BuildRegistry();
+  Transcribed t;
+  t.problem = host::Registry::Create<Problem>(
+      registry.Require(PluginKind::kProblem, problem), {});
+  t.transcription = host::Registry::Create<Transcription>(
+      registry.Require(PluginKind::kTranscription, transcription), options);
+  const ProblemInfo& info = t.problem->info();
+  const Grid grid = Grid::Uniform(intervals);
+  const Trajectory guess =
+      DefaultGuess(info, grid.Times(info.initial_time, info.final_time));
+  t.nlp.reset(t.transcription->Transcribe(*t.problem, grid, guess, &t.error));
+  return t;
 }
 
 }  // namespace trajbench::testing

@@ -386,6 +386,56 @@ TEST_P(TranscriptionConformance, StageViewWhereTheStructureHasOne) {
   }
 }
 
+// Multiple shooting declares its continuity rows as explicit dynamics
+// (StageView): at an evaluable point each stage's EvalDynamics is the state
+// of the next stage minus its rows' values, and those rows' entries for
+// their own state variable are 1. No other transcription declares them
+// (their rows are implicit in the next state: collocation).
+TEST_P(TranscriptionConformance, ExplicitDynamicsMatchTheirRows) {
+  const Case& c = GetParam();
+  StageView view;
+  if (!nlp_->Stages(&view)) return;  // Single shooting: checked above.
+  if (c.variant.transcription != "multiple-shooting") {
+    EXPECT_FALSE(view.has_dynamics());
+    std::vector<double> x(1);
+    std::mt19937 rng(5);
+    const std::vector<double> z = EvaluablePoint(rng);
+    EXPECT_EQ(nlp_->EvalDynamics(0, z.data(), x.data()), EvalStatus::kFatal);
+    return;
+  }
+  const int nx = c.problem.problem->info().nx();
+  ASSERT_EQ(view.num_states, nx);
+  ASSERT_EQ(static_cast<int>(view.dynamics_row.size()), view.num_stages() - 1);
+  std::mt19937 rng(5);
+  const std::vector<double> z = EvaluablePoint(rng);
+  const NlpDims d = nlp_->dims();
+  std::vector<double> g(d.m), x(nx), jac(d.nnz_jac);
+  std::vector<int> rows(d.nnz_jac), cols(d.nnz_jac);
+  nlp_->JacobianStructure(rows.data(), cols.data());
+  ASSERT_EQ(nlp_->EvalG(z.data(), g.data()), EvalStatus::kOk);
+  ASSERT_EQ(nlp_->EvalJacobian(z.data(), jac.data()), EvalStatus::kOk);
+  std::vector<int> own(d.m, -1);  // Row -> the variable of its state.
+  for (int k = 0; k + 1 < view.num_stages(); ++k) {
+    ASSERT_EQ(nlp_->EvalDynamics(k, z.data(), x.data()), EvalStatus::kOk)
+        << nlp_->last_error();
+    for (int i = 0; i < nx; ++i) {
+      const int r = view.dynamics_row[k] + i, j = view.var_begin[k + 1] + i;
+      own[r] = j;
+      EXPECT_NEAR(x[i], z[j] - g[r], 1e-13 * std::max(1.0, std::abs(x[i])))
+          << "stage " << k << ", state " << i;
+    }
+  }
+  int ones = 0;
+  for (int e = 0; e < d.nnz_jac; ++e) {
+    if (own[rows[e]] != cols[e]) continue;
+    EXPECT_EQ(jac[e], 1.0) << "row " << rows[e];
+    ++ones;
+  }
+  EXPECT_EQ(ones, nx * (view.num_stages() - 1));
+  EXPECT_EQ(nlp_->EvalDynamics(view.num_stages() - 1, z.data(), x.data()),
+            EvalStatus::kFatal);
+}
+
 std::string OptionOf(const Case& c, const std::string& key) {
   for (const auto& [k, v] : c.variant.options) {
     if (k == key) return v;

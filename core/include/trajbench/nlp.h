@@ -57,11 +57,22 @@ struct NlpDims {
 //   - a row of stage k touches only variables of stages k and k+1 and the
 //     global ones, and the Lagrangian's Hessian couples only variables of
 //     the same or adjacent stages, or a global one.
+// Explicit dynamics (optional; num_states = 0 if none), for solvers that
+// roll the dynamics forward (DDP): each stage k >= 1 begins with
+// num_states state variables x_k, and stage k < S-1 has among its rows the
+// num_states rows dynamics_row[k], dynamics_row[k] + 1, ... of the form
+//   x_{k+1,i} - F_{k,i}(w_k) = 0,   i = 0 .. num_states-1,
+// where w_k is stage k's variables, stage k+1's variables after its state,
+// and the global ones: the rows are linear in x_{k+1} with the identity as
+// its Jacobian, and Nlp::EvalDynamics evaluates F_k alone.
 // CheckStageView (stage_view.h) checks all of it against the structures.
 struct StageView {
   std::vector<int> var_begin;  // S + 1 entries.
   std::vector<int> row_begin;  // S + 1 entries.
+  int num_states = 0;
+  std::vector<int> dynamics_row;  // S - 1 entries if num_states > 0.
   int num_stages() const { return static_cast<int>(var_begin.size()) - 1; }
+  bool has_dynamics() const { return num_states > 0; }
 };
 
 class Nlp {
@@ -111,6 +122,17 @@ class Nlp {
   virtual bool InitialMultipliers(Multipliers* m) const noexcept {
     (void)m;
     return false;
+  }
+
+  // For an NLP whose stage view has explicit dynamics: writes F_k(w_k) at z
+  // (StageView; num_states entries into x_next), 0 <= k < S-1, evaluating
+  // stage k's dynamics alone, so that a rollout over the stages costs one
+  // EvalG. It reads only w_k's entries of z. kFatal for an NLP without
+  // explicit dynamics. Forwarded like Stages.
+  virtual EvalStatus EvalDynamics(int k, const double* z,
+                                  double* x_next) noexcept {
+    (void)k, (void)z, (void)x_next;
+    return EvalStatus::kFatal;
   }
 };
 

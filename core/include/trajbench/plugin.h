@@ -52,7 +52,7 @@
 #include "trajbench/transcription.h"
 
 // Bumped whenever any interface of the SDK changes incompatibly.
-#define TRAJBENCH_ABI_VERSION 9u
+#define TRAJBENCH_ABI_VERSION 10u
 #define TRAJBENCH_ENTRY_POINT_NAME "trajbench_plugin_descriptor"
 
 #define TRAJBENCH_STR_IMPL(x) #x

@@ -30,6 +30,9 @@ struct IterationRecord {
   double mu = 0.0;  // Barrier parameter, or 0.
   double primal_step = 0.0;
   double dual_step = 0.0;
+  // What was added to the Hessian's diagonal (inertia correction's delta,
+  // a DDP's mu), or 0.
+  double regularization = 0.0;
 };
 
 struct SolveResult {

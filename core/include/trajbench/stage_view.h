@@ -16,8 +16,12 @@ namespace trajbench {
 // to at most n), every Jacobian entry (structure rows and cols, nnz_jac
 // each) of a stage-k row in stage k or k + 1 or global, and every Hessian
 // entry (nnz_hess each; pass nullptr when the NLP has no Hessian) within
-// adjacent stages or global. The message names the first offending range,
-// row or entry.
+// adjacent stages or global, and for explicit dynamics: every block within
+// its stage's rows, every stage k >= 1 at least num_states variables long,
+// and a dynamics row of stage k touching stage k+1's state only in the
+// entry of its own state variable (the identity; its value is the
+// conformance test's to check). The message names the first offending
+// range, row or entry.
 std::string CheckStageView(const StageView& view, const NlpDims& dims,
                            const int* jac_rows, const int* jac_cols,
                            const int* hess_rows, const int* hess_cols);
@@ -31,8 +35,14 @@ std::string CheckStageView(const StageView& view, const NlpDims& dims,
 // order) and Stages() true. Throws std::invalid_argument if var_stage does
 // not fit, naming the variable. The wrapper forwards every call; its
 // evaluations allocate nothing (two buffers of m entries, made here).
-std::unique_ptr<TranscribedNlp> WithStages(std::unique_ptr<TranscribedNlp> nlp,
-                                           const std::vector<int>& var_stage);
+//
+// Explicit dynamics (StageView): num_states > 0 declares them, with
+// dynamics_rows[k] the first of stage k's dynamics rows in `nlp`'s row
+// order (S - 1 entries; `nlp` implements EvalDynamics). Throws if a block
+// does not land in stage k or not contiguous.
+std::unique_ptr<TranscribedNlp> WithStages(
+    std::unique_ptr<TranscribedNlp> nlp, const std::vector<int>& var_stage,
+    int num_states = 0, const std::vector<int>& dynamics_rows = {});
 
 // The var_stage of the common layout: `points` blocks of `width` variables
 // each, point after point, `points_per_stage` consecutive points per stage

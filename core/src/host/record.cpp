@@ -175,10 +175,14 @@ void RunRecord::Set(Field field, nlohmann::json v) {
 }
 
 const std::vector<std::string>& HistoryColumns() {
-  static const std::vector<std::string> columns = {
-      "iteration",          "objective", "primal_infeasibility",
-      "dual_infeasibility", "mu",        "primal_step",
-      "dual_step"};
+  static const std::vector<std::string> columns = {"iteration",
+                                                   "objective",
+                                                   "primal_infeasibility",
+                                                   "dual_infeasibility",
+                                                   "mu",
+                                                   "primal_step",
+                                                   "dual_step",
+                                                   "regularization"};
   return columns;
 }
 
@@ -205,7 +209,8 @@ nlohmann::json RecordToJson(const RunRecord& record,
   for (const IterationRecord& h : record.history) {
     history.push_back({h.iteration, num(h.objective),
                        num(h.primal_infeasibility), num(h.dual_infeasibility),
-                       num(h.mu), num(h.primal_step), num(h.dual_step)});
+                       num(h.mu), num(h.primal_step), num(h.dual_step),
+                       num(h.regularization)});
   }
   j["history_columns"] = HistoryColumns();
   j["history"] = std::move(history);
@@ -230,7 +235,7 @@ RunRecord RecordFromJson(const nlohmann::json& j) {
         throw std::invalid_argument(
             "run record: a history row is not [iteration, objective, "
             "primal_infeasibility, dual_infeasibility, mu, primal_step, "
-            "dual_step]");
+            "dual_step, regularization]");
       }
       IterationRecord rec;
       rec.iteration = row[0].get<int>();
@@ -240,6 +245,7 @@ RunRecord RecordFromJson(const nlohmann::json& j) {
       rec.mu = num(row[4]);
       rec.primal_step = num(row[5]);
       rec.dual_step = num(row[6]);
+      rec.regularization = num(row[7]);
       r.history.push_back(rec);
     }
   }

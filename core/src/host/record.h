@@ -147,6 +147,7 @@ std::string_view FieldOriginName(FieldOrigin origin);
   X(eval_g, kInteger, kRun, "-", "constraint evaluations") \
   X(eval_jacobian, kInteger, kRun, "-", "Jacobian evaluations") \
   X(eval_hessian, kInteger, kRun, "-", "Hessian evaluations") \
+  X(eval_dynamics, kInteger, kRun, "-", "single-stage dynamics evaluations (Nlp::EvalDynamics)") \
   X(nlp_variables, kInteger, kRun, "-", "n, the NLP's variables") \
   X(nlp_constraints, kInteger, kRun, "-", "m, the NLP's constraints") \
   X(nlp_jacobian_nonzeros, kInteger, kRun, "-", "structural nonzeros of the constraint Jacobian") \

@@ -77,6 +77,10 @@ class TimedNlp final : public Nlp {
   bool Stages(StageView* view) const noexcept override {
     return inner_.Stages(view);
   }
+  EvalStatus EvalDynamics(int k, const double* z, double* x) noexcept override {
+    return Time(&counts_->dynamics,
+                [&] { return inner_.EvalDynamics(k, z, x); });
+  }
 
  private:
   template <class F>
@@ -696,6 +700,7 @@ RunRecord MakeRecord(const RunResult& r, bool with_trajectory) {
   d.Set(Field::eval_g, r.evaluations.g);
   d.Set(Field::eval_jacobian, r.evaluations.jac);
   d.Set(Field::eval_hessian, r.evaluations.hess);
+  d.Set(Field::eval_dynamics, r.evaluations.dynamics);
   d.Set(Field::nlp_variables, r.nlp_dims.n);
   d.Set(Field::nlp_constraints, r.nlp_dims.m);
   d.Set(Field::nlp_jacobian_nonzeros, r.nlp_dims.nnz_jac);

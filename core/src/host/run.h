@@ -89,7 +89,7 @@ struct Timing {
 };
 
 struct EvalCounts {
-  long f = 0, grad_f = 0, g = 0, jac = 0, hess = 0;
+  long f = 0, grad_f = 0, g = 0, jac = 0, hess = 0, dynamics = 0;
 };
 
 struct RunResult {

@@ -27,7 +27,7 @@ namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 8;
+constexpr int kSchemaVersion = 9;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -41,7 +41,7 @@ CREATE TABLE IF NOT EXISTS experiments (
 CREATE TABLE IF NOT EXISTS iterations (
   run_key TEXT, step INTEGER, iteration INTEGER, objective REAL,
   primal_infeasibility REAL, dual_infeasibility REAL, mu REAL,
-  primal_step REAL, dual_step REAL,
+  primal_step REAL, dual_step REAL, regularization REAL,
   PRIMARY KEY (run_key, step));
 CREATE TABLE IF NOT EXISTS trajectories (
   run_key TEXT PRIMARY KEY, nx INTEGER, nu INTEGER,
@@ -450,8 +450,8 @@ void Store::RecordRun(int64_t experiment, RunRecord record) {
     {
       // `step` numbers the records in order: a solver's own iteration
       // counter may repeat (outer and inner loops, restarts).
-      Statement s(db_,
-                  "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      Statement s(
+          db_, "INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
       int step = 0;
       auto real = [](double v) {
         return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v);
@@ -467,6 +467,7 @@ void Store::RecordRun(int64_t experiment, RunRecord record) {
         s.Bind(7, real(h.mu));
         s.Bind(8, real(h.primal_step));
         s.Bind(9, real(h.dual_step));
+        s.Bind(10, real(h.regularization));
         s.Step(db_);
       }
     }

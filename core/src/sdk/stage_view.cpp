@@ -72,6 +72,10 @@ class StagedNlp final : public TranscribedNlp {
     *view = view_;
     return true;
   }
+  EvalStatus EvalDynamics(int k, const double* z,
+                          double* x_next) noexcept override {
+    return inner_->EvalDynamics(k, z, x_next);
+  }
   // Multipliers cross the wrapper in its row order, and in the inner NLP's
   // inside it.
   bool InitialMultipliers(Multipliers* m) const noexcept override {
@@ -161,6 +165,49 @@ std::string CheckStageView(const StageView& view, const NlpDims& dims,
              " of stage " + std::to_string(var[c]);
     }
   }
+  if (view.num_states < 0) return "num_states is negative";
+  if (view.num_states > 0) {
+    const int nx = view.num_states;
+    if (static_cast<int>(view.dynamics_row.size()) != S - 1) {
+      return "explicit dynamics need S - 1 = " + std::to_string(S - 1) +
+             " dynamics_row entries (has " +
+             std::to_string(view.dynamics_row.size()) + ")";
+    }
+    std::vector<int> block(dims.m, -1);  // Row -> its state index i.
+    for (int k = 0; k + 1 < S; ++k) {
+      const int r0 = view.dynamics_row[k];
+      if (view.var_begin[k + 2] - view.var_begin[k + 1] < nx) {
+        return "stage " + std::to_string(k + 1) + " has fewer than " +
+               std::to_string(nx) + " variables for its state";
+      }
+      if (r0 < view.row_begin[k] || r0 + nx > view.row_begin[k + 1]) {
+        return "the dynamics rows of stage " + std::to_string(k) +
+               " are not within its rows";
+      }
+      for (int i = 0; i < nx; ++i) block[r0 + i] = i;
+    }
+    std::vector<int> identity(dims.m, 0);
+    for (int e = 0; e < dims.nnz_jac; ++e) {
+      const int r = jac_rows[e], c = jac_cols[e];
+      if (block[r] < 0 || var[c] != row[r] + 1) continue;
+      const int state = c - view.var_begin[var[c]];
+      if (state >= nx) continue;
+      if (state != block[r]) {
+        return "dynamics row " + std::to_string(r) + " of stage " +
+               std::to_string(row[r]) + " touches state variable " +
+               std::to_string(c) + " of stage " + std::to_string(var[c]) +
+               " other than its own";
+      }
+      ++identity[r];
+    }
+    for (int r = 0; r < dims.m; ++r) {
+      if (block[r] >= 0 && identity[r] != 1) {
+        return "dynamics row " + std::to_string(r) +
+               " has no single entry for its state variable (has " +
+               std::to_string(identity[r]) + ")";
+      }
+    }
+  }
   if (hess_rows != nullptr && hess_cols != nullptr) {
     for (int e = 0; e < dims.nnz_hess; ++e) {
       const int i = hess_rows[e], j = hess_cols[e];
@@ -178,8 +225,9 @@ std::string CheckStageView(const StageView& view, const NlpDims& dims,
   return "";
 }
 
-std::unique_ptr<TranscribedNlp> WithStages(std::unique_ptr<TranscribedNlp> nlp,
-                                           const std::vector<int>& var_stage) {
+std::unique_ptr<TranscribedNlp> WithStages(
+    std::unique_ptr<TranscribedNlp> nlp, const std::vector<int>& var_stage,
+    int num_states, const std::vector<int>& dynamics_rows) {
   const NlpDims d = nlp->dims();
   if (static_cast<int>(var_stage.size()) != d.n) {
     throw std::invalid_argument(
@@ -234,6 +282,27 @@ std::unique_ptr<TranscribedNlp> WithStages(std::unique_ptr<TranscribedNlp> nlp,
   std::vector<int> next(view.row_begin.begin(), view.row_begin.end() - 1);
   std::vector<int> row_of(d.m);
   for (int r = 0; r < d.m; ++r) row_of[r] = next[row_stage[r]]++;
+  if (num_states > 0) {
+    if (static_cast<int>(dynamics_rows.size()) != S - 1) {
+      throw std::invalid_argument(
+          "WithStages: " + std::to_string(dynamics_rows.size()) +
+          " dynamics blocks for " + std::to_string(S) + " stages");
+    }
+    view.num_states = num_states;
+    for (int k = 0; k + 1 < S; ++k) {
+      const int r0 = dynamics_rows[k];
+      for (int i = 0; i < num_states; ++i) {
+        if (r0 + i >= d.m || row_stage[r0 + i] != k ||
+            row_of[r0 + i] != row_of[r0] + i) {
+          throw std::invalid_argument(
+              "WithStages: dynamics row " + std::to_string(r0 + i) +
+              " is not the " + std::to_string(i) + "th of stage " +
+              std::to_string(k) + "'s contiguous block");
+        }
+      }
+      view.dynamics_row.push_back(row_of[r0]);
+    }
+  }
   return std::make_unique<StagedNlp>(std::move(nlp), std::move(row_of),
                                      std::move(view));
 }

@@ -253,6 +253,20 @@ bool Deadline::Passed() const {
   return active_ && std::chrono::steady_clock::now() >= end_;
 }
 
+bool InnerStops(bool converged, int max_iterations, const Deadline& deadline,
+                InnerResult* r) {
+  if (converged) {
+    r->stop = InnerStop::kConverged;
+  } else if (r->iterations >= max_iterations) {
+    r->stop = InnerStop::kIterationLimit;
+  } else if (deadline.Passed()) {
+    r->stop = InnerStop::kTimeLimit;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 std::vector<OptionSpec> Options::Specs(int default_max_inner_iterations) {
   return {
       // The line search of both solvers (Nocedal and Wright, 3.1).
@@ -467,9 +481,10 @@ void Solve(Nlp& nlp, const SolveSettings& settings, const Options& options,
           sp.error());
       break;
     }
+    const double kept = inner.AddKeptConstraints(sp, z, &grad);
     f = sp.objective();
-    violation = sp.Violation();
-    residual = sp.Residual();
+    violation = std::max(sp.Violation(), kept);
+    residual = std::max(sp.Residual(), kept);
     const Eigen::VectorXd& mu = sp.mu();
     const double s_d =
         m == 0 ? 1.0 : std::max(100.0, mu.lpNorm<1>() / m) / 100.0;

@@ -163,6 +163,12 @@ class Deadline {
   std::chrono::steady_clock::time_point end_;
 };
 
+// The inner minimizers' stopping test, in this order: converged (as the
+// minimizer judges it), r->iterations at max_iterations, the deadline
+// passed. Sets r->stop and returns true if one of them holds.
+bool InnerStops(bool converged, int max_iterations, const Deadline& deadline,
+                InnerResult* r);
+
 // A minimizer of the bound-constrained subproblem.
 class InnerSolver {
  public:
@@ -172,6 +178,20 @@ class InnerSolver {
   virtual InnerResult Minimize(Subproblem& phi, Eigen::VectorXd* z,
                                double omega, int max_iterations,
                                const Deadline& deadline) = 0;
+  // Constraints the inner solver keeps itself, outside phi (a DDP's
+  // dynamics): at the z of sp's last Gradient(), adds their J^T lambda
+  // (lambda the inner solver's multiplier estimate) to *grad, the gradient
+  // of phi there, and returns their largest violation. The outer loop's
+  // measures then cover them: the dual measure is taken on the gradient so
+  // augmented, and the violation and residual are at least the returned
+  // value. Called after every subproblem, the last time at the returned
+  // point. None by default.
+  virtual double AddKeptConstraints(const Subproblem& sp,
+                                    const Eigen::VectorXd& z,
+                                    Eigen::VectorXd* grad) {
+    (void)sp, (void)z, (void)grad;
+    return 0.0;
+  }
 };
 
 // The outer loop's and the line search's options, shared by both plugins

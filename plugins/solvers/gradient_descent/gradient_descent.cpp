@@ -46,18 +46,7 @@ class Descent final : public al::InnerSolver {
     for (;;) {
       const double pg =
           al::ProjectedGradientNorm(*z, grad_, phi_fn.lower(), phi_fn.upper());
-      if (pg <= omega) {
-        r.stop = al::InnerStop::kConverged;
-        return r;
-      }
-      if (r.iterations >= max_iterations) {
-        r.stop = al::InnerStop::kIterationLimit;
-        return r;
-      }
-      if (deadline.Passed()) {
-        r.stop = al::InnerStop::kTimeLimit;
-        return r;
-      }
+      if (al::InnerStops(pg <= omega, max_iterations, deadline, &r)) return r;
       // p = -grad phi: steepest descent.
       double alpha0 = alpha_ * step_growth_;
       double phi_ref = NAN;

@@ -128,11 +128,11 @@ class Adapter final : public Ipopt::TNLP {
 
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj,
                              Number inf_pr, Number inf_du, Number mu, Number,
-                             Number, Number alpha_du, Number alpha_pr, Index,
-                             const Ipopt::IpoptData*,
+                             Number regularization, Number alpha_du,
+                             Number alpha_pr, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     result_->history.push_back(
-        {iter, obj, inf_pr, inf_du, mu, alpha_pr, alpha_du});
+        {iter, obj, inf_pr, inf_du, mu, alpha_pr, alpha_du, regularization});
     result_->iterations = iter;
     // A fatal evaluation (an exception inside a plugin) stops the solve.
     return !fatal_;

@@ -61,18 +61,7 @@ class NewtonInner final : public al::InnerSolver {
     const Eigen::VectorXd& hi = phi_fn.upper();
     for (;;) {
       const double pg = al::ProjectedGradientNorm(*z, grad_, lo, hi);
-      if (pg <= omega) {
-        r.stop = al::InnerStop::kConverged;
-        return r;
-      }
-      if (r.iterations >= max_iterations) {
-        r.stop = al::InnerStop::kIterationLimit;
-        return r;
-      }
-      if (deadline.Passed()) {
-        r.stop = al::InnerStop::kTimeLimit;
-        return r;
-      }
+      if (al::InnerStops(pg <= omega, max_iterations, deadline, &r)) return r;
       // Bertsekas's eps-active set.
       const double eps = std::min(1e-3, pg);
       for (int j = 0; j < n; ++j) {

@@ -376,6 +376,7 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
   double tau = std::max(tau_min, 1 - mu);
   std::vector<std::pair<double, double>> filter;
   double delta_w_last = 0;
+  double delta_w_step = 0;  // The last step's, for the history.
   std::vector<double> dw(n), dc(m), dx(n), ds(m), dy(m), dzl(n), dzu(n), dvl(m),
       dvu(m), sigma_s(m), r_s(m), barrier_x(n), barrier_s(m);
   std::vector<double> xt(n), st(m), gt(m), ct(m), c_soc(m), dwv(n),
@@ -419,8 +420,8 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
   double alpha_primal = 0, alpha_dual = 0;
   for (;; ++iter) {
     const Errors e0 = errors(0);
-    result->history.push_back(
-        {iter, f, e0.primal, e0.dual, mu, alpha_primal, alpha_dual});
+    result->history.push_back({iter, f, e0.primal, e0.dual, mu, alpha_primal,
+                               alpha_dual, delta_w_step});
     if (e0.scaled <= tol && e0.primal <= constr_viol_tol &&
         e0.dual <= dual_inf_tol && e0.compl_ <= compl_inf_tol) {
       result->status = SolveStatus::kSolved;
@@ -506,6 +507,7 @@ void StagewiseIp::DoSolve(Nlp& nlp, const SolveSettings& settings,
       break;
     }
     if (delta_w > 0) delta_w_last = delta_w;
+    delta_w_step = delta_w;
     if (tried_unregularized) {
       wrong_inertia_streak = delta_w > 0 ? wrong_inertia_streak + 1 : 0;
       hessian_degenerate = wrong_inertia_streak >= 3;

@@ -57,11 +57,12 @@ class MultipleShootingNlp final : public TranscribedNlp {
     t0_ = info_.initial_time;
     dims_.n = (N_ + 1) * w_ + (free_ ? 1 : 0);
     dims_.m = N_ * nx_ + (N_ + 1) * nc_;
-    dims_.nnz_jac = N_ * nx_ * (2 * w_ + (free_ ? 1 : 0)) +
+    dims_.nnz_jac = N_ * nx_ * (w_ + 1 + nu_ + (free_ ? 1 : 0)) +
                     (N_ + 1) * nc_ * (w_ + (free_ ? 1 : 0));
     BuildHessianStructure();
     segments_.resize(N_);
     for (SegmentOutput& seg : segments_) integrator_.Prepare(&seg);
+    integrator_.Prepare(&dynamics_segment_);
     z0_.assign(dims_.n, 0.0);
     const double g0 = guess.initial_time(), gspan = guess.final_time() - g0;
     for (int k = 0; k <= N_; ++k) {
@@ -114,11 +115,17 @@ class MultipleShootingNlp final : public TranscribedNlp {
     int e = 0;
     for (int k = 0; k < N_; ++k) {
       for (int i = 0; i < nx_; ++i) {
-        for (int p = k; p <= k + 1; ++p) {
-          for (int j = 0; j < w_; ++j) {
-            rows[e] = k * nx_ + i;
-            cols[e++] = p * w_ + j;
-          }
+        // d/d(x_k, u_k), then x_{k+1}'s own entry (the identity: these
+        // rows are explicit dynamics, StageView), then d/du_{k+1}.
+        for (int j = 0; j < w_; ++j) {
+          rows[e] = k * nx_ + i;
+          cols[e++] = k * w_ + j;
+        }
+        rows[e] = k * nx_ + i;
+        cols[e++] = (k + 1) * w_ + i;
+        for (int j = 0; j < nu_; ++j) {
+          rows[e] = k * nx_ + i;
+          cols[e++] = (k + 1) * w_ + nx_ + j;
         }
         if (free_) {
           rows[e] = k * nx_ + i;
@@ -195,6 +202,24 @@ class MultipleShootingNlp final : public TranscribedNlp {
     return EvalStatus::kOk;
   }
 
+  // Phi_k alone, into its own segment so that the cache of Simulate stays
+  // valid: the same integration as EvalG's, so x_next matches its defects.
+  EvalStatus EvalDynamics(int k, const double* z,
+                          double* x_next) noexcept override {
+    if (k < 0 || k >= N_) {
+      error_ = "EvalDynamics: stage " + std::to_string(k) + " is not in [0, " +
+               std::to_string(N_) + ")";
+      return EvalStatus::kFatal;
+    }
+    EvalStatus s = integrator_.Integrate(
+        t0_, Span(z), tau_[k], tau_[k + 1], z + k * w_, z + k * w_ + nx_,
+        z + (k + 1) * w_ + nx_, false, &dynamics_segment_, &error_);
+    if (s != EvalStatus::kOk) return s;
+    std::copy(dynamics_segment_.x.data(), dynamics_segment_.x.data() + nx_,
+              x_next);
+    return EvalStatus::kOk;
+  }
+
   EvalStatus EvalJacobian(const double* z, double* v) noexcept override {
     EvalStatus s = Simulate(z, true);
     if (s != EvalStatus::kOk) return s;
@@ -205,7 +230,7 @@ class MultipleShootingNlp final : public TranscribedNlp {
       for (int i = 0; i < nx_; ++i) {
         for (int j = 0; j < nx_; ++j) v[e++] = -D(i, j);
         for (int j = 0; j < nu_; ++j) v[e++] = -D(i, nx_ + j);
-        for (int j = 0; j < nx_; ++j) v[e++] = i == j ? 1.0 : 0.0;
+        v[e++] = 1.0;
         for (int j = 0; j < nu_; ++j) v[e++] = -D(i, nx_ + nu_ + j);
         if (free_) v[e++] = -D(i, nx_ + 2 * nu_);
       }
@@ -398,6 +423,7 @@ class MultipleShootingNlp final : public TranscribedNlp {
   std::vector<double> z0_, c_, cjac_, tg_, last_z_;
   bool have_derivatives_ = false;
   std::vector<SegmentOutput> segments_;
+  SegmentOutput dynamics_segment_;  // EvalDynamics's.
   // Hessian: structure, block positions, workspace.
   std::vector<int> hess_rows_, hess_cols_, seg_pos_, knot_pos_;
   Eigen::MatrixXd hseg_, hknot_;
@@ -426,12 +452,17 @@ class MultipleShooting final : public TranscriptionBase {
   std::unique_ptr<TranscribedNlp> DoTranscribe(
       const Problem& problem, const Grid& grid,
       const Trajectory& guess) override {
-    // Stage k: (x_k, u_k); continuity row block k goes to stage k.
+    // Stage k: (x_k, u_k); continuity row block k goes to stage k, and its
+    // rows x_{k+1} - Phi_k(x_k, u_k, u_{k+1}, S) are explicit dynamics.
     const ProblemInfo& info = problem.info();
+    const int N = grid.intervals(), nx = info.nx();
+    std::vector<int> dynamics_rows(N);
+    for (int k = 0; k < N; ++k) dynamics_rows[k] = k * nx;
     return WithStages(
         std::make_unique<MultipleShootingNlp>(problem, grid, guess, config_),
-        PointMajorStages(grid.intervals() + 1, info.nx() + info.nu(), 1,
-                         info.free_final_time ? 1 : 0));
+        PointMajorStages(N + 1, nx + info.nu(), 1,
+                         info.free_final_time ? 1 : 0),
+        nx, dynamics_rows);
   }
 
  private:
