@@ -36,7 +36,7 @@ add_library(trajbench_warnings INTERFACE)
 target_compile_options(trajbench_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${TRAJBENCH_WERROR}>:-Werror>)
 
-include(cmake/TrajbenchPlugin.cmake)
+include(core/cmake/TrajbenchPlugin.cmake)
 
 add_subdirectory(core)
 add_subdirectory(problems)
@@ -68,14 +68,14 @@ install(PROGRAMS scripts/cluster/slurm-array.sh
         DESTINATION ${TRAJBENCH_DATA_DIR}/scripts/cluster)
 
 include(CMakePackageConfigHelpers)
-configure_package_config_file(cmake/trajbenchConfig.cmake.in
+configure_package_config_file(core/cmake/trajbenchConfig.cmake.in
   ${PROJECT_BINARY_DIR}/trajbenchConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/trajbenchConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/trajbenchConfig.cmake
               ${PROJECT_BINARY_DIR}/trajbenchConfigVersion.cmake
-              cmake/TrajbenchPlugin.cmake
+              core/cmake/TrajbenchPlugin.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)
 install(EXPORT trajbenchTargets NAMESPACE trajbench::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajbench)

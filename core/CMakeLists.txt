@@ -61,7 +61,7 @@ set(TRAJBENCH_GIT_REVISION_HEADER
 add_custom_target(trajbench_git_revision
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DOUT=${TRAJBENCH_GIT_REVISION_HEADER}
-          -P ${PROJECT_SOURCE_DIR}/cmake/GitRevision.cmake
+          -P ${PROJECT_SOURCE_DIR}/core/cmake/GitRevision.cmake
   BYPRODUCTS ${TRAJBENCH_GIT_REVISION_HEADER}
   COMMENT "Recording the git revision")
 add_dependencies(trajbench_host trajbench_git_revision)

@@ -499,6 +499,38 @@ want = sum(len(json.loads(t)) * (nx + nu) for t, nx, nu in con.execute("SELECT t
 assert len(tr) == want > 0, (len(tr), want)
 assert {r["kind"] for r in tr} == {"state", "control"}
 PY
+# Selections: --filter in run's language over the record's fields, --problem
+# a glob on the problem, --columns the fields shown; the nested tables keep
+# the selected runs' rows only.
+"$bin" report "$tmp/all.db" --format csv --filter 'intervals=2*,status=solved' >"$tmp/f.csv" &&
+  "$bin" report "$tmp/all.db" --format csv --problem 'cart*' --columns run_key,problem,intervals,objective >"$tmp/p.csv" &&
+  "$bin" report "$tmp/all.db" --format json --filter 'problem!=cartpole' --columns problem,status,objective >"$tmp/c.json" &&
+  "$bin" report "$tmp/all.db" --problem 'double*' --columns problem,objective,solve_time >"$tmp/c.md" &&
+  "$bin" report "$tmp/all.db" --format csv --table iterations --problem 'double*' >"$tmp/fit.csv" &&
+  python3 - "$tmp/all.db" "$tmp/f.csv" "$tmp/p.csv" "$tmp/c.json" "$tmp/c.md" "$tmp/fit.csv" <<'PY' && ok "report selections: --filter, --problem, --columns, nested tables" || fail "report selections"
+import csv, json, sqlite3, sys
+con = sqlite3.connect(sys.argv[1])
+def keys(sql): return {r[0] for r in con.execute(sql)}
+f = list(csv.DictReader(open(sys.argv[2])))
+assert {r["run_key"] for r in f} == keys("SELECT run_key FROM runs WHERE CAST(intervals AS TEXT) LIKE '2%' AND status = 'solved'") != set(), len(f)
+p = list(csv.reader(open(sys.argv[3])))
+assert p[0] == ["run_key", "problem", "intervals", "objective"], p[0]
+assert {r[0] for r in p[1:]} == keys("SELECT run_key FROM runs WHERE problem = 'cartpole'") != set()
+runs = json.load(open(sys.argv[4]))["runs"]
+assert runs and all(set(r) == {"problem", "status", "objective"} and r["problem"] != "cartpole" for r in runs), runs[:2]
+assert len(runs) == len(keys("SELECT run_key FROM runs WHERE problem != 'cartpole'"))
+md = open(sys.argv[5]).read()
+assert "| N | method | problem | objective | solve_time |" in md and "cartpole" not in md, md[:800]
+it = list(csv.DictReader(open(sys.argv[6])))
+assert it and {r["run_key"] for r in it} <= keys("SELECT run_key FROM runs WHERE problem = 'double-integrator'")
+PY
+for bad in "--filter nosuch=1:unknown field 'nosuch'" "--columns nosuch:--columns: unknown field 'nosuch'" "--columns solver_settings --format csv:'solver_settings' holds JSON" "--filter status:malformed term 'status'"; do
+  rc=0
+  # shellcheck disable=SC2086
+  "$bin" report "$tmp/all.db" ${bad%%:*} >/dev/null 2>"$tmp/sel.err" || rc=$?
+  [ "$rc" = 2 ] && grep -qF -- "${bad#*:}" "$tmp/sel.err" && ok "report ${bad%%:*}: a usage error, named" ||
+    fail "report ${bad%%:*}: exit $rc, $(cat "$tmp/sel.err")"
+done
 rc=0
 "$bin" report "$tmp/all.db" --table iterations >/dev/null 2>"$tmp/table.err" || rc=$?
 [ "$rc" = 2 ] && grep -q "give --format csv" "$tmp/table.err" && ok "--table without csv: a usage error, named" || fail "--table without csv: exit $rc, $(cat "$tmp/table.err")"

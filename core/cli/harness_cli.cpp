@@ -59,6 +59,7 @@ struct HarnessCommands::State {
   bool merge_partial = false;
   std::string report_db, report_format = "md", report_out,
                          report_table = "runs";
+  host::ReportSelection report_selection;
   std::string compare_a, compare_b, compare_format = "md", compare_out,
                                     compare_fail_on;
 };
@@ -111,6 +112,17 @@ HarnessCommands::HarnessCommands(CLI::App& app,
                    "With --format csv: runs (default), iterations or "
                    "trajectories")
       ->check(CLI::IsMember({"runs", "iterations", "trajectories"}));
+  s_->report->add_option(
+      "--filter", s_->report_selection.filter,
+      "Only runs matching FIELD=GLOB[,FIELD!=GLOB...] (run's fields, and "
+      "every scalar field of trajbench schema)");
+  s_->report->add_option("--problem", s_->report_selection.problem,
+                         "Only runs of the problems matching this glob");
+  s_->report
+      ->add_option("--columns", s_->report_selection.columns,
+                   "FIELD,...: the runs' columns (csv, json) or the "
+                   "per-problem tables' after N and method (md, latex)")
+      ->delimiter(',');
 
   s_->compare = app.add_subcommand(
       "compare", "Compare two results (databases or baseline files)");
@@ -161,8 +173,8 @@ std::optional<int> HarnessCommands::Dispatch(int argc, char** argv) {
       return true;
     };
     if (s_->report->parsed()) {
-      std::string text =
-          host::Report(s_->report_db, s_->report_format, s_->report_table);
+      std::string text = host::Report(s_->report_db, s_->report_format,
+                                      s_->report_table, s_->report_selection);
       return emit(text, s_->report_out, "report") ? 0 : 1;
     }
     if (s_->compare->parsed()) {

@@ -207,7 +207,20 @@ std::optional<std::string> CellField(const Cell& c, const std::string& f) {
   return std::nullopt;
 }
 
-CellFilter::CellFilter(const std::string& expression) {
+std::optional<std::string> RecordField(const RunRecord& r,
+                                       const std::string& f) {
+  const std::optional<Field> field = FindField(f == "key"   ? "run_key"
+                                               : f == "set" ? "problem_set"
+                                                            : f);
+  if (!field || Spec(*field).type == FieldType::kJson) return std::nullopt;
+  const nlohmann::json& v = r[*field];
+  if (v.is_null()) return std::string();
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return std::string(v.get<bool>() ? "1" : "0");
+  return v.dump();
+}
+
+CellFilter::CellFilter(const std::string& expression, Over over) {
   std::stringstream ss(expression);
   std::string term;
   Cell probe;
@@ -227,12 +240,18 @@ CellFilter::CellFilter(const std::string& expression) {
       throw UsageError("--filter: malformed term '" + term +
                        "': expected FIELD=GLOB or FIELD!=GLOB");
     }
-    if (!CellField(probe, t.field)) {
-      throw UsageError("--filter: unknown field '" + t.field +
-                       "' (known: key, problem, problem_label, set, "
-                       "transcription, transcription_label, solver, "
-                       "solver_label, initializer, intervals, seed, "
-                       "repetition, method)");
+    const bool known = over == Over::kCells
+                           ? CellField(probe, t.field).has_value()
+                           : RecordField(RunRecord(), t.field).has_value();
+    if (!known) {
+      throw UsageError(
+          "--filter: unknown field '" + t.field +
+          "' (known: key, problem, problem_label, set, transcription, "
+          "transcription_label, solver, solver_label, initializer, "
+          "intervals, seed, repetition, method" +
+          (over == Over::kRecords ? ", and every scalar field of `trajbench "
+                                    "schema`)"
+                                  : ")"));
     }
     terms_.push_back(std::move(t));
   }
@@ -241,6 +260,13 @@ CellFilter::CellFilter(const std::string& expression) {
 bool CellFilter::Matches(const Cell& c) const {
   for (const Term& t : terms_) {
     if (Glob(t.pattern, *CellField(c, t.field)) == t.negate) return false;
+  }
+  return true;
+}
+
+bool CellFilter::Matches(const RunRecord& r) const {
+  for (const Term& t : terms_) {
+    if (Glob(t.pattern, *RecordField(r, t.field)) == t.negate) return false;
   }
   return true;
 }

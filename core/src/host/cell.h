@@ -75,13 +75,21 @@ void SetCellFields(const Cell& cell, RunRecord* record);
 std::string RunKey(const Cell& cell);
 
 // A filter: comma-separated terms FIELD=GLOB or FIELD!=GLOB, all of which
-// must hold. Fields: key, problem, set, problem_label, transcription,
-// transcription_label, solver, solver_label, initializer, intervals, seed,
-// repetition, method. Throws UsageError for an unknown field.
+// must hold. Over cells (`run --filter`) the fields are key, problem, set,
+// problem_label, transcription, transcription_label, solver, solver_label,
+// initializer, intervals, seed, repetition and method; over run records
+// (`report --filter`) also every other scalar field of the record
+// (`trajbench schema`; flags as 0 and 1, null as the empty string), key and
+// set standing for run_key and problem_set. Throws UsageError for a
+// malformed term or an unknown field, naming it.
 class CellFilter {
  public:
-  explicit CellFilter(const std::string& expression);
+  enum class Over { kCells, kRecords };
+  explicit CellFilter(const std::string& expression, Over over = Over::kCells);
   bool Matches(const Cell& cell) const;
+  // Precondition: constructed Over::kRecords.
+  bool Matches(const RunRecord& record) const;
+  bool empty() const { return terms_.empty(); }
 
  private:
   struct Term {
@@ -90,6 +98,11 @@ class CellFilter {
   };
   std::vector<Term> terms_;
 };
+
+// The value of a filterable field of a run record (see CellFilter), or
+// nullopt.
+std::optional<std::string> RecordField(const RunRecord& record,
+                                       const std::string& field);
 
 // The value of a filterable field of a cell (see CellFilter), or nullopt.
 std::optional<std::string> CellField(const Cell& cell,

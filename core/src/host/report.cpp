@@ -189,10 +189,25 @@ std::vector<std::string> CellRow(const RunRecord& r, bool with_seed) {
   return row;
 }
 
-Data Collect(const std::string& db) {
+// The runs of the database that the selection's filter and problem glob
+// keep.
+std::vector<RunRecord> SelectedRuns(Store& store, const ReportSelection& sel) {
+  std::string expression = sel.filter;
+  if (!sel.problem.empty()) expression += ",problem=" + sel.problem;
+  const CellFilter filter(expression, CellFilter::Over::kRecords);
+  std::vector<RunRecord> runs = ReadRuns(store);
+  if (filter.empty()) return runs;
+  std::vector<RunRecord> kept;
+  for (RunRecord& r : runs) {
+    if (filter.Matches(r)) kept.push_back(std::move(r));
+  }
+  return kept;
+}
+
+Data Collect(const std::string& db, const ReportSelection& sel) {
   Store store(db, StoreMode::kReadOnly);
   Data d;
-  d.runs = ReadRuns(store);
+  d.runs = SelectedRuns(store, sel);
   d.experiments = Query(store,
                         "SELECT id, suite_name, suite_hash, host, cpu, cores, "
                         "compiler, git_revision, jobs, shard, started, ended, "
@@ -435,13 +450,56 @@ Table RefinementTable(const Data& d) {
   return t;
 }
 
-std::vector<Table> Tables(const Data& d) {
+// A field's value in a table: reals to 8 digits, "-" for null.
+std::string Shown(const nlohmann::json& v, FieldType type) {
+  if (v.is_null()) return "-";
+  if (type == FieldType::kReal) return fmt::format("{:.8g}", Num(v));
+  if (type == FieldType::kBool) return Num(v) != 0 ? "yes" : "no";
+  return Str(v);
+}
+
+// The selection's columns as fields: each a field of the run record, and a
+// JSON-valued one only where `json_ok`.
+std::vector<Field> Columns(const std::vector<std::string>& names,
+                           bool json_ok) {
+  std::vector<Field> out;
+  for (const std::string& n : names) {
+    const std::optional<Field> f = FindField(n);
+    if (!f) {
+      throw UsageError("--columns: unknown field '" + n +
+                       "' (the run record's fields: trajbench schema)");
+    }
+    if (!json_ok && Spec(*f).type == FieldType::kJson) {
+      throw UsageError("--columns: '" + n +
+                       "' holds JSON: only --format json shows it");
+    }
+    out.push_back(*f);
+  }
+  return out;
+}
+
+std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
   std::vector<Table> tables;
   bool with_seed = false;
   for (const auto& r : d.runs) {
     with_seed |= Num(r[Field::seed]) != 0 || Num(r[Field::repetition]) != 0;
   }
   for (const std::string& p : d.problems) {
+    if (!columns.empty()) {
+      // The chosen columns after N and method.
+      Table t;
+      t.title = p;
+      t.header = {"N", "method"};
+      for (Field f : columns) t.header.push_back(Spec(f).name);
+      for (const auto& r : d.runs) {
+        if (Str(r[Field::problem_label]) != p) continue;
+        std::vector<std::string> row = {GridLabel(r), Str(r[Field::method])};
+        for (Field f : columns) row.push_back(Shown(r[f], Spec(f).type));
+        t.rows.push_back(std::move(row));
+      }
+      tables.push_back(std::move(t));
+      continue;
+    }
     Table t;
     t.title = p;
     t.header = {"N",
@@ -580,8 +638,13 @@ std::string CsvValue(const nlohmann::json& v) {
 
 // The per-iteration histories, one row per record (SCHEMA.md's iterations
 // table), or the trajectories in long form: one row per knot and variable.
-std::string CsvTable(const std::string& db, const std::string& table) {
+std::string CsvTable(const std::string& db, const std::string& table,
+                     const ReportSelection& sel) {
   Store store(db, StoreMode::kReadOnly);
+  std::set<std::string> keys;
+  for (const RunRecord& r : SelectedRuns(store, sel)) {
+    keys.insert(Str(r[Field::run_key]));
+  }
   std::string s;
   if (table == "iterations") {
     s = "run_key,step";
@@ -592,6 +655,7 @@ std::string CsvTable(const std::string& db, const std::string& table) {
     s += "\n";
     for (const nlohmann::json& row :
          Query(store, "SELECT * FROM iterations ORDER BY run_key, step")) {
+      if (!keys.count(Str(row["run_key"]))) continue;
       s += CsvValue(row["run_key"]);
       s += ',';
       s += CsvValue(row["step"]);
@@ -606,6 +670,7 @@ std::string CsvTable(const std::string& db, const std::string& table) {
   s = "run_key,knot,t,kind,name,value\n";
   for (const nlohmann::json& row :
        Query(store, "SELECT * FROM trajectories ORDER BY run_key")) {
+    if (!keys.count(Str(row["run_key"]))) continue;
     const std::string key = CsvField(Str(row["run_key"]));
     auto array = [&](const char* column) {
       return nlohmann::json::parse(Str(row[column]), nullptr, false);
@@ -681,7 +746,7 @@ Profile PerformanceProfile(
 }
 
 std::string Report(const std::string& db, const std::string& format,
-                   const std::string& table) {
+                   const std::string& table, const ReportSelection& selection) {
   if (format != "md" && format != "csv" && format != "json" &&
       format != "latex") {
     throw UsageError("unknown format '" + format +
@@ -697,9 +762,11 @@ std::string Report(const std::string& db, const std::string& format,
                        " is a CSV table: give "
                        "--format csv");
     }
-    return CsvTable(db, table);
+    return CsvTable(db, table, selection);
   }
-  Data d = Collect(db);
+  const std::vector<Field> columns =
+      Columns(selection.columns, format == "json");
+  Data d = Collect(db, selection);
   if (format == "json") {
     auto profile = [](const Profile& p) {
       nlohmann::json j = {{"taus", p.taus}, {"instances", p.instances}};
@@ -709,9 +776,16 @@ std::string Report(const std::string& db, const std::string& format,
     };
     nlohmann::json runs = nlohmann::json::array();
     for (const RunRecord& r : d.runs) {
-      runs.push_back(
+      nlohmann::json all =
           FieldsToJson(r, {FieldOrigin::kSpec, FieldOrigin::kCell,
-                           FieldOrigin::kRun, FieldOrigin::kProcess}));
+                           FieldOrigin::kRun, FieldOrigin::kProcess});
+      if (columns.empty()) {
+        runs.push_back(std::move(all));
+        continue;
+      }
+      nlohmann::json j = nlohmann::json::object();
+      for (Field f : columns) j[Spec(f).name] = all[Spec(f).name];
+      runs.push_back(std::move(j));
     }
     nlohmann::json j = {{"experiments", d.experiments},
                         {"runs", runs},
@@ -725,9 +799,11 @@ std::string Report(const std::string& db, const std::string& format,
     // Tidy: one row per run, one column per scalar field of the run record
     // (record.h), in the record's order; the JSON-valued fields are left
     // out (their scalars are fields of their own, or in the JSON report).
-    std::vector<Field> cols;
-    for (const FieldSpec& f : RunFields()) {
-      if (f.type != FieldType::kJson) cols.push_back(f.field);
+    std::vector<Field> cols = columns;
+    if (cols.empty()) {
+      for (const FieldSpec& f : RunFields()) {
+        if (f.type != FieldType::kJson) cols.push_back(f.field);
+      }
     }
     std::string s;
     for (size_t i = 0; i < cols.size(); ++i) {
@@ -747,10 +823,10 @@ std::string Report(const std::string& db, const std::string& format,
   std::string s;
   if (format == "md") {
     s = "## trajbench report: " + db + "\n\n" + Preamble(d, "- ") + "\n";
-    for (const Table& t : Tables(d)) s += Markdown(t);
+    for (const Table& t : Tables(d, columns)) s += Markdown(t);
   } else {
     s = Preamble(d, "% ");
-    for (const Table& t : Tables(d)) s += Latex(t);
+    for (const Table& t : Tables(d, columns)) s += Latex(t);
   }
   return s;
 }

@@ -43,15 +43,32 @@ std::string MarkdownCell(const std::string& text);
 // newline.
 std::string CsvField(const std::string& field);
 
-// Reads the database and renders a report: format md, csv, json or latex.
-// `table` runs (the default: the summary tables, or with csv one row per run
-// and one column per scalar field of the run record), or with csv the
-// iterations (one row per history record) or the trajectories (one row per
-// knot and variable: run_key, knot, t, kind, name, value). Throws
-// UsageError for an unknown format or table, or a table without csv;
-// std::runtime_error for an unreadable database.
+// Which runs a report covers and what it shows of them.
+struct ReportSelection {
+  // A CellFilter expression over the run records (cell.h, Over::kRecords),
+  // or empty for every run.
+  std::string filter;
+  // A glob on the problem's name (the term problem=GLOB), or empty.
+  std::string problem;
+  // Fields of the run record (`trajbench schema`): with csv the runs'
+  // columns in this order, with json their objects' fields, with md and
+  // latex the per-problem tables' columns after N and method. Empty: the
+  // default columns.
+  std::vector<std::string> columns;
+};
+
+// Reads the database and renders a report of the selected runs: format md,
+// csv, json or latex. `table` runs (the default: the summary tables, or
+// with csv one row per run and one column per scalar field of the run
+// record), or with csv the iterations (one row per history record) or the
+// trajectories (one row per knot and variable: run_key, knot, t, kind,
+// name, value) of the selected runs. Throws UsageError for an unknown
+// format, table, filter field or column (naming it), a table without csv,
+// or a JSON-valued column in csv; std::runtime_error for an unreadable
+// database.
 std::string Report(const std::string& db, const std::string& format,
-                   const std::string& table = "runs");
+                   const std::string& table = "runs",
+                   const ReportSelection& selection = {});
 
 }  // namespace trajbench::host
 
