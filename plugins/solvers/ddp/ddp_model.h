@@ -30,7 +30,9 @@
 // programming", ICRA 2014, algorithm 1): the feedback K is zero on the
 // clamped controls.
 //
-// Dense blocks per stage, allocated at construction. Not thread-safe.
+// Dense blocks per stage, allocated at construction; a pass still makes
+// small temporaries (the box QPs' free-set factors, per-stage products).
+// Not thread-safe.
 #ifndef TRAJBENCH_PLUGINS_SOLVERS_DDP_DDP_MODEL_H_
 #define TRAJBENCH_PLUGINS_SOLVERS_DDP_DDP_MODEL_H_
 
@@ -76,7 +78,9 @@ class DdpModel {
   void ControlStep(int k, double alpha, const Eigen::VectorXd& dy,
                    Eigen::VectorXd* dv) const;
   // The step of the linear model (n entries): y_0's step, then
-  // dv_k = k_k + K_k dy_k and dy_{k+1} = A_k dy_k + B_k dv_k + (f_k, 0, 0).
+  // dv_k = k_k + K_k dy_k (not clamped: where K_k dy_k leaves the box the
+  // forward pass's step differs from it) and
+  // dy_{k+1} = A_k dy_k + B_k dv_k + (f_k, 0, 0).
   void LinearStep(Eigen::VectorXd* dz) const;
   // dz^T H dz with the loaded Hessian.
   double Curvature(const Eigen::VectorXd& dz) const;
@@ -126,10 +130,10 @@ class DdpModel {
 // min q^T x + 1/2 x^T H x  s.t.  lo <= x <= hi, H symmetric, by the
 // projected Newton method of Tassa, Mansard and Todorov (2014, algorithm 1)
 // from x (clamped into the box first). On return *x is the minimizer,
-// free[i] says whether x_i is off its bounds (or its gradient points
-// inward), and *llt holds the Cholesky factor of H restricted to the free
-// variables (in their order). False if that restriction is not positive
-// definite.
+// free[i] says whether x_i is not clamped (off its bounds, or at one with
+// a gradient that does not push against it), and *llt holds the Cholesky factor
+// of H restricted to the free variables (in their order). False if that
+// restriction is not positive definite.
 bool BoxQp(const Eigen::MatrixXd& h, const Eigen::VectorXd& q,
            const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
            Eigen::VectorXd* x, std::vector<char>* free,

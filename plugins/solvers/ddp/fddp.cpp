@@ -14,8 +14,8 @@
 //      equations at z: the SQP view of full DDP, which weights them by
 //      V'_x of the new backward pass instead), the dynamics' Jacobians and
 //      gaps;
-//   2. the backward pass with regularization mu on Q_vv (raised tenfold
-//      until every box QP is positive definite);
+//   2. the backward pass with regularization mu on Q_vv (multiplied by
+//      regularization_factor until every box QP is positive definite);
 //   3. the forward pass of FDDP, for alpha = 1, 1/2, ...:
 //        v_k = P(v_k + alpha k_k + K_k (y_k' - y_k)),
 //        x_{k+1}' = F_k(y_k', v_k') - (1 - alpha) f_k,
@@ -256,6 +256,9 @@ struct DdpSettings {
   double mu_init = 1e-9, mu_min = 1e-9, mu_max = 1e9, mu_factor = 10;
   double accept_step = 0.1, accept_negative_step = 2;
   int line_search_steps = 10;
+  // The gaps must close to this too: the outer loop's test on them is the
+  // feasibility tolerance, not the subproblem's omega.
+  double feasibility_tolerance = 1e-9;
 };
 
 class DdpInner final : public al::InnerSolver {
@@ -293,8 +296,9 @@ class DdpInner final : public al::InnerSolver {
       const double gap = model_.MaxGap();
       history_->push_back(
           {steps_, sp.objective(), gap, pg, 0.0, alpha, 0.0, mu_});
-      if (al::InnerStops(pg <= omega && gap <= omega, max_iterations, deadline,
-                         &r))
+      if (al::InnerStops(
+              pg <= omega && gap <= std::min(omega, s_.feasibility_tolerance),
+              max_iterations, deadline, &r))
         return r;
       // The model: phi's Hessian with the constraints' curvature (the
       // dynamics' weighted by the costate) or without.
@@ -328,7 +332,11 @@ class DdpInner final : public al::InnerSolver {
           }
           exact = false;
           mu_ = s_.mu_init;
-          s = load(exact);
+          // Line searches since the model was made evaluated phi and g
+          // elsewhere: the Gauss-Newton model is made at z again.
+          s = sp.Gradient(z->data(), &phi, grad_.data());
+          if (s == EvalStatus::kOk) s = Derivatives(z->data());
+          if (s == EvalStatus::kOk) s = load(exact);
           if (s != EvalStatus::kOk) return fail(s, sp.error());
         }
         model_.LinearStep(&dz_);
@@ -378,7 +386,7 @@ class DdpInner final : public al::InnerSolver {
       ++r.iterations;
       ++steps_;
       if (alpha > 0.5) mu_ = std::max(mu_ / s_.mu_factor, s_.mu_min);
-      if (alpha <= 0.01) RaiseMu();
+      if (alpha <= 0.01) mu_ = std::min(mu_ * s_.mu_factor, s_.mu_max);
       s = sp.Gradient(z->data(), &phi, grad_.data());
       if (s != EvalStatus::kOk) return fail(s, sp.error());
     }
@@ -612,7 +620,9 @@ class Fddp final : public SolverBase {
           std::string("the NLP's structure does not fit DDP: ") + e.what();
       return;
     }
-    DdpInner inner(phi_nlp, *model, s_, &result->history);
+    DdpSettings s = s_;
+    s.feasibility_tolerance = settings.feasibility_tolerance;
+    DdpInner inner(phi_nlp, *model, s, &result->history);
     al::Solve(phi_nlp, settings, al_, inner, result);
     if (!inner.FinalMultipliers(result->z, &result->multipliers)) {
       result->multipliers = {};
