@@ -64,6 +64,9 @@ foreach(pair "sets;problems/sets" "suites;benchmarks/suites")
   install(DIRECTORY ${from}/ DESTINATION ${TRAJBENCH_DATA_DIR}/${name})
 endforeach()
 install(PROGRAMS scripts/plot DESTINATION ${TRAJBENCH_DATA_DIR}/scripts)
+# The plot script reads the database through the results module beside it.
+install(FILES scripts/trajbench_results.py
+        DESTINATION ${TRAJBENCH_DATA_DIR}/scripts)
 install(PROGRAMS scripts/cluster/slurm-array.sh
         DESTINATION ${TRAJBENCH_DATA_DIR}/scripts/cluster)
 

@@ -25,8 +25,25 @@ install(TARGETS trajbench_sdk EXPORT trajbenchTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/trajbench DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
+# The HTML report's script and style sheet, compiled into the host so that
+# a report is one self-contained file.
+set(TRAJBENCH_REPORT_ASSETS
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/host/report_html/report.js
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/host/report_html/report.css)
+set(TRAJBENCH_REPORT_ASSETS_CPP ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
+add_custom_command(
+  OUTPUT ${TRAJBENCH_REPORT_ASSETS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${TRAJBENCH_REPORT_ASSETS_CPP}
+          -DNAMESPACE=trajbench::host
+          "-DINPUTS=kReportScript=${CMAKE_CURRENT_SOURCE_DIR}/src/host/report_html/report.js$<SEMICOLON>kReportStyle=${CMAKE_CURRENT_SOURCE_DIR}/src/host/report_html/report.css"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedText.cmake
+  DEPENDS ${TRAJBENCH_REPORT_ASSETS} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedText.cmake
+  COMMENT "Embedding the HTML report's assets"
+  VERBATIM)
+
 # The host: plugin loader and registry, metrics, one run, JSON output.
 add_library(trajbench_host STATIC
+  ${TRAJBENCH_REPORT_ASSETS_CPP}
   src/host/cell.cpp
   src/host/compare.cpp
   src/host/conformance.cpp
@@ -38,6 +55,8 @@ add_library(trajbench_host STATIC
   src/host/record.cpp
   src/host/refine.cpp
   src/host/report.cpp
+  src/host/report_html.cpp
+  src/host/report_table.cpp
   src/host/run.cpp
   src/host/runner.cpp
   src/host/stats.cpp

@@ -137,3 +137,19 @@ set_tests_properties(measurement_scripts PROPERTIES TIMEOUT 300)
 add_test(NAME harness_plots
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh
           $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR})
+# The publishable outputs on one database of tests/suites/report.yaml: the
+# LaTeX report compiled by pdflatex, the HTML report in headless Chromium,
+# the pandas module (tests/report_outputs_test.sh).
+set(report_outputs_db ${CMAKE_CURRENT_BINARY_DIR}/report_outputs.db)
+add_test(NAME report_outputs_fixture
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_outputs_test.sh fixture
+          $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR} ${report_outputs_db})
+set_tests_properties(report_outputs_fixture PROPERTIES
+  FIXTURES_SETUP report_outputs_db PROCESSORS 2)
+foreach(output latex html pandas)
+  add_test(NAME report_${output}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_outputs_test.sh ${output}
+            $<TARGET_FILE:trajbench> ${PROJECT_SOURCE_DIR} ${report_outputs_db})
+  set_tests_properties(report_${output} PROPERTIES
+    FIXTURES_REQUIRED report_outputs_db)
+endforeach()

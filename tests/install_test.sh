@@ -157,5 +157,5 @@ for t, status, success, objective in rows:
 print("ok: installed suite from share/trajbench:", sorted(r[0] for r in rows))
 PY
 "$share/scripts/plot" "$work/default.db" --out "$work/plots" --formats png > /dev/null
-ls "$work/plots"/profile_time.png
+ls "$work/plots"/profile_time.png "$work/plots"/trajectory_double-integrator.png
 echo "ok: installed plot script"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/plot draws from a database (Debian's matplotlib), PNG and SVG.
+# scripts/plot draws from a database (Debian's matplotlib), PNG, SVG and PDF.
 set -uo pipefail
 bin=$1
 src=$2
@@ -16,7 +16,8 @@ failed=$(sqlite3 "$tmp/p.db" "SELECT intervals || ': ' || status || ': ' || \
 [ -z "$failed" ] || { echo "$failed"; echo "FAIL: runs that did not converge"; exit 1; }
 "$src/scripts/plot" "$tmp/p.db" --out "$tmp/plots" --problem cartpole || { echo "FAIL: plot"; exit 1; }
 for f in profile_time.png profile_time.svg profile_iterations.png \
-  convergence_cartpole.png convergence_cartpole.svg trajectory_cartpole.png trajectory_cartpole.svg; do
+  convergence_cartpole.png convergence_cartpole.svg convergence_cartpole.pdf trajectory_cartpole.png \
+  trajectory_cartpole.svg trajectory_cartpole.pdf history_cartpole.png history_cartpole.pdf; do
   [ -s "$tmp/plots/$f" ] || { echo "FAIL: no $f"; exit 1; }
 done
 echo "ok: every plot written"

@@ -104,8 +104,10 @@ HarnessCommands::HarnessCommands(CLI::App& app,
   s_->report = app.add_subcommand("report", "Tables from a results database");
   s_->report->add_option("db", s_->report_db, "Results database")->required();
   s_->report
-      ->add_option("--format", s_->report_format, "md, csv, json or latex")
-      ->check(CLI::IsMember({"md", "csv", "json", "latex"}));
+      ->add_option("--format", s_->report_format,
+                   "md, csv, json, latex (tables for a paper: booktabs, "
+                   "siunitx) or html (one self-contained page with charts)")
+      ->check(CLI::IsMember({"md", "csv", "json", "latex", "html"}));
   s_->report->add_option("--out", s_->report_out, "Write to this file");
   s_->report
       ->add_option("--table", s_->report_table,

@@ -49,14 +49,19 @@ std::string_view FieldTypeName(FieldType type) {
 
 const char* FieldSqlType(FieldType type) {
   switch (type) {
+    // The declared types say what a column holds to readers of the
+    // database (scripts/trajbench_results.py); their affinities are
+    // SQLite's INTEGER and TEXT.
     case FieldType::kInteger:
-    case FieldType::kBool:
       return "INTEGER";
+    case FieldType::kBool:
+      return "INTEGER BOOLEAN";
     case FieldType::kReal:
       return "REAL";
     case FieldType::kText:
-    case FieldType::kJson:
       return "TEXT";
+    case FieldType::kJson:
+      return "TEXT JSON";
   }
   return "TEXT";
 }

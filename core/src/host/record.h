@@ -40,7 +40,8 @@ enum class FieldType {
   kJson,     // a JSON value (object or list); SQLite TEXT, compact.
 };
 std::string_view FieldTypeName(FieldType type);  // text, integer, ...
-const char* FieldSqlType(FieldType type);        // TEXT, INTEGER, REAL
+const char* FieldSqlType(
+    FieldType type);  // TEXT, INTEGER, REAL, TEXT JSON, INTEGER BOOLEAN
 
 enum class FieldOrigin { kSpec, kCell, kRun, kProcess };
 std::string_view FieldOriginName(FieldOrigin origin);

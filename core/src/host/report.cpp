@@ -4,14 +4,18 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
 
+#include "host/report_html.h"
+#include "host/report_table.h"
 #include "host/stats.h"
 #include "host/store.h"
 
@@ -47,88 +51,6 @@ std::string VerdictLabel(const RunRecord& r) {
   return v;
 }
 
-struct Table {
-  std::string title;
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-};
-
-std::string Markdown(const Table& t) {
-  std::string s = "### " + t.title + "\n\n|";
-  for (const auto& h : t.header) s += " " + h + " |";
-  s += "\n|";
-  for (size_t i = 0; i < t.header.size(); ++i) s += "---|";
-  s += "\n";
-  for (const auto& r : t.rows) {
-    s += "|";
-    for (const auto& c : r) {
-      // Appended piece by piece: GCC 12 warns (-Wrestrict, a false
-      // positive) on " " + std::string here.
-      s += ' ';
-      s += MarkdownCell(c);
-      s += " |";
-    }
-    s += "\n";
-  }
-  return s + "\n";
-}
-
-// Every character TeX treats specially, and line breaks (which would end
-// a table row), so that no label can inject code into a report.
-std::string LatexEscape(const std::string& in) {
-  std::string s;
-  for (char c : in) {
-    switch (c) {
-      case '_':
-      case '%':
-      case '&':
-      case '#':
-      case '$':
-      case '{':
-      case '}':
-        s += '\\';
-        s += c;
-        break;
-      case '\\':
-        s += "\\textbackslash{}";
-        break;
-      case '~':
-        s += "\\textasciitilde{}";
-        break;
-      case '^':
-        s += "\\textasciicircum{}";
-        break;
-      case '\n':
-      case '\r':
-        s += ' ';
-        break;
-      default:
-        s += c;
-    }
-  }
-  return s;
-}
-
-std::string Latex(const Table& t) {
-  std::string s = "% " + LatexEscape(t.title) + "\n\\begin{tabular}{" +
-                  std::string(t.header.size(), 'l') + "}\n\\hline\n";
-  for (size_t i = 0; i < t.header.size(); ++i) {
-    {
-      if (i) s += " & ";
-      s += LatexEscape(t.header[i]);
-    }
-  }
-  s += " \\\\\n\\hline\n";
-  for (const auto& r : t.rows) {
-    for (size_t i = 0; i < r.size(); ++i) {
-      if (i) s += " & ";
-      s += LatexEscape(r[i]);
-    }
-    s += " \\\\\n";
-  }
-  return s + "\\hline\n\\end{tabular}\n\n";
-}
-
 // N, and the explicit knots when the grid is not uniform.
 std::string GridLabel(const RunRecord& r) {
   const std::string knots = Str(r[Field::knots]);
@@ -150,6 +72,10 @@ struct Data {
   std::vector<std::string> problems;  // In order of first appearance.
   std::vector<std::string> methods;
   Profile time_profile, iteration_profile;
+  // The profiles' costs: per instance and method, the median over
+  // repetitions, +inf for a failure.
+  std::map<std::string, std::map<std::string, double>> time_cost,
+      iteration_cost;
   std::vector<nlohmann::json> summary;
 };
 
@@ -204,6 +130,56 @@ std::vector<RunRecord> SelectedRuns(Store& store, const ReportSelection& sel) {
   return kept;
 }
 
+// The summary of a method's runs, over all problems or over one: counts
+// per verdict, success rate, the shifted geometric mean of time (failures
+// at their time limit) and the median |gap| of the successes.
+nlohmann::json Summarize(const std::vector<RunRecord>& all,
+                         const std::string& m, const std::string* problem) {
+  int runs = 0, ok = 0, skipped = 0;
+  std::map<std::string, int> verdicts, parts;
+  double log_sum = 0;
+  std::vector<double> gaps;
+  for (const auto& r : all) {
+    if (Str(r[Field::method]) != m) continue;
+    if (problem && Str(r[Field::problem_label]) != *problem) continue;
+    if (Str(r[Field::status]) == "skipped") {
+      ++skipped;
+      continue;
+    }
+    ++runs;
+    ++verdicts[Str(r[Field::verdict])];
+    if (Str(r[Field::verdict]) == "infeasible") {
+      std::stringstream list(Str(r[Field::infeasible_parts]));
+      std::string part;
+      while (std::getline(list, part, ',')) ++parts[part];
+    }
+    bool success = Success(r);
+    ok += success;
+    double t = success ? Num(r[Field::solve_time]) : Num(r[Field::time_limit]);
+    if (std::isnan(t)) t = Num(r[Field::time_limit]);
+    log_sum += std::log(t + kTimeShift);
+    double g = Num(r[Field::objective_gap]);
+    if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
+  }
+  double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
+  nlohmann::json infeasible_parts = nlohmann::json::object();
+  for (const auto& [part, count] : parts) infeasible_parts[part] = count;
+  return {{"method", m},
+          {"runs", runs},
+          {"successes", ok},
+          {"local_optima", verdicts["local_optimum"]},
+          {"uncertified", verdicts["uncertified"]},
+          {"infeasible", verdicts["infeasible"]},
+          {"infeasible_parts", infeasible_parts},
+          {"failed", verdicts["failed"]},
+          {"skipped", skipped},
+          {"success_rate", runs ? double(ok) / runs : 0.0},
+          {"time_sgm",
+           std::isnan(sgm) ? nlohmann::json(nullptr) : nlohmann::json(sgm)},
+          {"median_abs_gap", gaps.empty() ? nlohmann::json(nullptr)
+                                          : nlohmann::json(Median(gaps))}};
+}
+
 Data Collect(const std::string& db, const ReportSelection& sel) {
   Store store(db, StoreMode::kReadOnly);
   Data d;
@@ -242,53 +218,12 @@ Data Collect(const std::string& db, const ReportSelection& sel) {
     }
     return m;
   };
-  d.time_profile = PerformanceProfile(medians(times));
-  d.iteration_profile = PerformanceProfile(medians(iterations));
+  d.time_cost = medians(times);
+  d.iteration_cost = medians(iterations);
+  d.time_profile = PerformanceProfile(d.time_cost);
+  d.iteration_profile = PerformanceProfile(d.iteration_cost);
   for (const std::string& m : d.methods) {
-    int runs = 0, ok = 0, skipped = 0;
-    std::map<std::string, int> verdicts, parts;
-    double log_sum = 0;
-    std::vector<double> gaps;
-    for (const auto& r : d.runs) {
-      if (Str(r[Field::method]) != m) continue;
-      if (Str(r[Field::status]) == "skipped") {
-        ++skipped;
-        continue;
-      }
-      ++runs;
-      ++verdicts[Str(r[Field::verdict])];
-      if (Str(r[Field::verdict]) == "infeasible") {
-        std::stringstream list(Str(r[Field::infeasible_parts]));
-        std::string part;
-        while (std::getline(list, part, ',')) ++parts[part];
-      }
-      bool success = Success(r);
-      ok += success;
-      double t =
-          success ? Num(r[Field::solve_time]) : Num(r[Field::time_limit]);
-      if (std::isnan(t)) t = Num(r[Field::time_limit]);
-      log_sum += std::log(t + kTimeShift);
-      double g = Num(r[Field::objective_gap]);
-      if (success && std::isfinite(g)) gaps.push_back(std::abs(g));
-    }
-    double sgm = runs ? std::exp(log_sum / runs) - kTimeShift : NAN;
-    nlohmann::json infeasible_parts = nlohmann::json::object();
-    for (const auto& [part, count] : parts) infeasible_parts[part] = count;
-    d.summary.push_back(
-        {{"method", m},
-         {"runs", runs},
-         {"successes", ok},
-         {"local_optima", verdicts["local_optimum"]},
-         {"uncertified", verdicts["uncertified"]},
-         {"infeasible", verdicts["infeasible"]},
-         {"infeasible_parts", infeasible_parts},
-         {"failed", verdicts["failed"]},
-         {"skipped", skipped},
-         {"success_rate", runs ? double(ok) / runs : 0.0},
-         {"time_sgm",
-          std::isnan(sgm) ? nlohmann::json(nullptr) : nlohmann::json(sgm)},
-         {"median_abs_gap", gaps.empty() ? nlohmann::json(nullptr)
-                                         : nlohmann::json(Median(gaps))}});
+    d.summary.push_back(Summarize(d.runs, m, nullptr));
   }
   return d;
 }
@@ -478,8 +413,129 @@ std::vector<Field> Columns(const std::vector<std::string>& names,
   return out;
 }
 
-std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
+// A label key: lower-case letters and digits, other runs as one '-'.
+std::string Slug(const std::string& text) {
+  std::string s;
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    } else if (!s.empty() && s.back() != '-') {
+      s += '-';
+    }
+  }
+  while (!s.empty() && s.back() == '-') s.pop_back();
+  return s;
+}
+
+// The most problems a pivot table holds side by side; more are split over
+// several tables, so that each fits a page's width.
+constexpr size_t kPivotProblems = 6;
+
+// Method x problem tables of successes (k/n), time (shifted geometric mean,
+// as the summary) and median |gap|, the problems' names set vertically.
+std::vector<Table> PivotTables(const Data& d) {
   std::vector<Table> tables;
+  struct Metric {
+    const char* key;
+    const char* caption;
+  };
+  const Metric metrics[] = {
+      {"success", "Successes per method and problem (successful runs / runs)"},
+      {"time",
+       "Solve time per method and problem [s] (shifted geometric mean, shift "
+       "0.01 s, failures at the time limit)"},
+      {"gap",
+       "Median absolute gap to the reference per method and problem (over "
+       "the successful runs)"}};
+  for (const Metric& metric : metrics) {
+    for (size_t first = 0; first < d.problems.size(); first += kPivotProblems) {
+      const size_t last = std::min(d.problems.size(), first + kPivotProblems);
+      Table t;
+      t.title = metric.caption;
+      t.label = std::string("pivot-") + metric.key;
+      if (d.problems.size() > kPivotProblems) {
+        const size_t part = first / kPivotProblems + 1;
+        t.title += fmt::format(
+            " (part {} of {})", part,
+            (d.problems.size() + kPivotProblems - 1) / kPivotProblems);
+        t.label += fmt::format("-{}", part);
+      }
+      t.rotate_header = true;
+      t.header = {"method"};
+      for (size_t p = first; p < last; ++p) t.header.push_back(d.problems[p]);
+      for (const std::string& m : d.methods) {
+        std::vector<std::string> row = {m};
+        for (size_t p = first; p < last; ++p) {
+          const nlohmann::json s = Summarize(d.runs, m, &d.problems[p]);
+          const int runs = s["runs"].get<int>();
+          if (runs == 0) {
+            row.push_back("-");
+          } else if (metric.key[0] == 's') {
+            row.push_back(
+                fmt::format("{}/{}", s["successes"].get<int>(), runs));
+          } else if (metric.key[0] == 't') {
+            row.push_back(fmt::format("{:.3g}", Num(s["time_sgm"])));
+          } else {
+            row.push_back(Sci(Num(s["median_abs_gap"])));
+          }
+        }
+        t.rows.push_back(std::move(row));
+      }
+      tables.push_back(std::move(t));
+    }
+  }
+  return tables;
+}
+
+// The columns of the per-problem tables that LaTeX leaves out by default,
+// so that a table fits a page (--columns chooses any).
+bool LatexOmits(const std::string& header) {
+  return header == "defect_max" || header == "continuity_gap" ||
+         header == "KKT stationarity" || header == "eval share [%]" ||
+         header == "success rate";  // The summary's successes / runs.
+}
+
+// A table without the columns LaTeX leaves out.
+void OmitForLatex(Table* t) {
+  for (size_t c = t->header.size(); c-- > 0;) {
+    if (!LatexOmits(t->header[c])) continue;
+    t->header.erase(t->header.begin() + c);
+    for (auto& row : t->rows) row.erase(row.begin() + c);
+  }
+}
+
+// One column for the solver's word and the harness's verdict, for width:
+// a failure names the solver's status ("failed: diverged"), and a status
+// flag (the solver claimed success on what the harness measures
+// infeasible) marks the verdict with (!).
+void MergeStatusIntoVerdict(Table* t) {
+  const auto at = [&](const char* name) {
+    return std::find(t->header.begin(), t->header.end(), name) -
+           t->header.begin();
+  };
+  const size_t status = at("status"), verdict = at("verdict");
+  if (status == t->header.size() || verdict == t->header.size()) return;
+  const std::string flag = " (!)";
+  for (auto& row : t->rows) {
+    std::string word = row[status];
+    const bool flagged =
+        word.size() > flag.size() &&
+        word.compare(word.size() - flag.size(), flag.size(), flag) == 0;
+    if (flagged) word.resize(word.size() - flag.size());
+    if (row[verdict] == "failed") row[verdict] += ": " + word;
+    if (flagged) row[verdict] += flag;
+  }
+  t->header.erase(t->header.begin() + status);
+  for (auto& row : t->rows) row.erase(row.begin() + status);
+}
+
+// The report's tables. With `latex`, the per-problem tables are the
+// compact ones with a legend in their captions, the method x problem pivots
+// come first, and every table has a label.
+std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
+                          bool latex) {
+  std::vector<Table> tables;
+  if (latex) tables = PivotTables(d);
   bool with_seed = false;
   for (const auto& r : d.runs) {
     with_seed |= Num(r[Field::seed]) != 0 || Num(r[Field::repetition]) != 0;
@@ -496,6 +552,10 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
         std::vector<std::string> row = {GridLabel(r), Str(r[Field::method])};
         for (Field f : columns) row.push_back(Shown(r[f], Spec(f).type));
         t.rows.push_back(std::move(row));
+      }
+      if (latex) {
+        t.label = "problem-" + Slug(p);
+        t.group_column = 1;
       }
       tables.push_back(std::move(t));
       continue;
@@ -517,9 +577,26 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
                 "solve [s]",
                 "eval share [%]"};
     if (with_seed) t.header.insert(t.header.begin() + 1, "seed/rep");
+    bool flagged = false;
     for (const auto& r : d.runs) {
-      if (Str(r[Field::problem_label]) == p)
-        t.rows.push_back(CellRow(r, with_seed));
+      if (Str(r[Field::problem_label]) != p) continue;
+      t.rows.push_back(CellRow(r, with_seed));
+      flagged |= !Str(r[Field::status_flag]).empty();
+    }
+    if (latex) {
+      OmitForLatex(&t);
+      MergeStatusIntoVerdict(&t);
+      t.title = "Problem " + p +
+                ": every run (gap to the reference; dense defect and "
+                "re-simulation error as the harness measures them between "
+                "the knots; solve time in seconds)";
+      if (flagged) {
+        t.title +=
+            ". (!): the solver claimed success on a trajectory the harness "
+            "measures infeasible";
+      }
+      t.label = "problem-" + Slug(p);
+      t.group_column = with_seed ? 2 : 1;
     }
     tables.push_back(std::move(t));
   }
@@ -544,6 +621,7 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
     if (!parts.empty()) {
       infeasible += " (" + fmt::format("{}", fmt::join(parts, ", ")) + ")";
     }
+    s.label = "summary";
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
          fmt::format("{:.0f}%", 100 * m["success_rate"].get<double>()),
@@ -556,14 +634,21 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
                                        : Sci(m["median_abs_gap"].get<double>()),
          Str(m["skipped"])});
   }
+  if (latex) {
+    OmitForLatex(&s);
+    s.rotate_header = true;  // Narrow counts under long names.
+  }
   tables.push_back(std::move(s));
   if (Table t = RepetitionTable(d); !t.rows.empty()) {
+    t.label = "repetitions";
     tables.push_back(std::move(t));
   }
   if (Table t = InitializerTable(d); !t.rows.empty()) {
+    t.label = "initializers";
     tables.push_back(std::move(t));
   }
   if (Table t = RefinementTable(d); !t.rows.empty()) {
+    t.label = "refinement";
     tables.push_back(std::move(t));
   }
   for (const auto* prof : {&d.time_profile, &d.iteration_profile}) {
@@ -572,15 +657,59 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns) {
         "Performance profile, {} ({} instances): share of instances solved "
         "within tau times the best method",
         prof == &d.time_profile ? "solve time" : "iterations", prof->instances);
+    t.label = prof == &d.time_profile ? "profile-time" : "profile-iterations";
     t.header = {"method"};
     for (double tau : prof->taus)
-      t.header.push_back(fmt::format("tau={:g}", tau));
+      t.header.push_back(fmt::format("tau = {:g}", tau));
     for (size_t m = 0; m < prof->methods.size(); ++m) {
       std::vector<std::string> row = {prof->methods[m]};
       for (double v : prof->rho[m]) row.push_back(fmt::format("{:.2f}", v));
       t.rows.push_back(std::move(row));
     }
     tables.push_back(std::move(t));
+  }
+  if (latex) {
+    // One initial guess for every run: the method's labels leave it out
+    // and the captions say it once.
+    std::set<std::string> initializers;
+    for (const auto& r : d.runs)
+      initializers.insert(Str(r[Field::initializer_label]));
+    if (initializers.size() == 1) {
+      const std::string suffix = "/" + *initializers.begin();
+      for (Table& t : tables) {
+        bool shortened = false;
+        for (size_t c = 0; c < t.header.size(); ++c) {
+          if (t.header[c] != "method") continue;
+          for (auto& row : t.rows) {
+            std::string& m = row[c];
+            if (m.size() > suffix.size() &&
+                m.compare(m.size() - suffix.size(), suffix.size(), suffix) ==
+                    0) {
+              m.resize(m.size() - suffix.size());
+              shortened = true;
+            }
+          }
+        }
+        if (shortened) {
+          t.title +=
+              "; every run from the initial guess " + *initializers.begin();
+        }
+      }
+    }
+    // Tables of methods: the transcription heads a group of rows, the
+    // solver fills the column (half a method's width).
+    for (Table& t : tables) {
+      if (t.group_column >= 0 || t.header.empty() || t.header[0] != "method")
+        continue;
+      t.header[0] = "solver";
+      t.header.insert(t.header.begin(), "transcription");
+      for (auto& row : t.rows) {
+        const size_t slash = row[0].find('/');
+        row.insert(row.begin(), row[0].substr(0, slash));
+        row[1] = slash == std::string::npos ? "" : row[1].substr(slash + 1);
+      }
+      t.group_column = 0;
+    }
   }
   return tables;
 }
@@ -704,6 +833,152 @@ std::string CsvTable(const std::string& db, const std::string& table,
 
 }  // namespace
 
+namespace {
+
+// A number for the page: 6 significant digits (the charts' resolution),
+// null for NaN and infinities (JSON has neither).
+nlohmann::json Rounded(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return std::stod(fmt::format("{:.6g}", v));
+}
+
+nlohmann::json RoundedArray(const nlohmann::json& values) {
+  nlohmann::json out = nlohmann::json::array();
+  if (!values.is_array()) return out;
+  for (const auto& v : values) out.push_back(Rounded(Num(v)));
+  return out;
+}
+
+// The most history records per run the page holds: longer histories are
+// thinned evenly (their first and last records kept).
+constexpr size_t kPageHistory = 400;
+
+// What the HTML page draws (report_html.h): the report's tables, one
+// record per run for the charts, the profiles' costs, the histories of the
+// selected runs, and per problem and method the trajectory of its best run
+// (the finest grid among its successes, else among its converged runs,
+// else among all that returned one).
+nlohmann::json PagePayload(const std::string& db, const Data& d,
+                           const std::vector<Table>& tables) {
+  nlohmann::json page;
+  page["db"] = db;
+  std::vector<std::string> preamble;
+  {
+    std::stringstream lines(Preamble(d, ""));
+    std::string line;
+    while (std::getline(lines, line)) preamble.push_back(line);
+  }
+  page["preamble"] = preamble;
+  page["tables"] = nlohmann::json::array();
+  std::set<std::string> problems(d.problems.begin(), d.problems.end());
+  for (const Table& t : tables) {
+    page["tables"].push_back({{"title", t.title},
+                              {"label", t.label},
+                              {"header", t.header},
+                              {"rows", t.rows},
+                              {"problem", problems.count(t.title) != 0}});
+  }
+  page["runs"] = nlohmann::json::array();
+  for (const RunRecord& r : d.runs) {
+    page["runs"].push_back(
+        {{"key", Str(r[Field::run_key])},
+         {"problem", Str(r[Field::problem_label])},
+         {"method", Str(r[Field::method])},
+         {"N", r[Field::intervals]},
+         {"seed", r[Field::seed]},
+         {"repetition", r[Field::repetition]},
+         {"status", Str(r[Field::status])},
+         {"verdict", Str(r[Field::verdict])},
+         {"success", Success(r)},
+         {"gap", Rounded(Num(r[Field::objective_gap]))},
+         {"dense_defect", Rounded(Num(r[Field::dense_defect_max]))},
+         {"resim", Rounded(Num(r[Field::resim_error]))},
+         {"iterations", r[Field::iterations]},
+         {"solve_time", Rounded(Num(r[Field::solve_time]))}});
+  }
+  auto costs = [](const auto& by_instance) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [instance, by_method] : by_instance) {
+      for (const auto& [method, c] : by_method) {
+        j[instance][method] = Rounded(c);  // A failure: null.
+      }
+    }
+    return j;
+  };
+  page["profiles"] = {{"time", costs(d.time_cost)},
+                      {"iterations", costs(d.iteration_cost)}};
+
+  Store store(db, StoreMode::kReadOnly);
+  std::set<std::string> keys;
+  for (const RunRecord& r : d.runs) keys.insert(Str(r[Field::run_key]));
+  page["history_columns"] = HistoryColumns();
+  nlohmann::json histories = nlohmann::json::object();
+  {
+    std::map<std::string, std::vector<nlohmann::json>> rows;
+    for (nlohmann::json& row :
+         Query(store, "SELECT * FROM iterations ORDER BY run_key, step")) {
+      const std::string key = Str(row["run_key"]);
+      if (keys.count(key)) rows[key].push_back(std::move(row));
+    }
+    for (const auto& [key, list] : rows) {
+      const size_t n = list.size();
+      const size_t stride = (n + kPageHistory - 1) / kPageHistory;
+      nlohmann::json h = nlohmann::json::array();
+      for (size_t i = 0; i < n; ++i) {
+        if (i % stride != 0 && i + 1 != n) continue;
+        nlohmann::json record = nlohmann::json::array();
+        for (const std::string& c : HistoryColumns()) {
+          record.push_back(Rounded(Num(list[i][c])));
+        }
+        h.push_back(std::move(record));
+      }
+      histories[key] = std::move(h);
+    }
+  }
+  page["histories"] = std::move(histories);
+
+  // The best run per problem and method, by (success, converged, N).
+  std::map<std::pair<std::string, std::string>,
+           std::pair<std::tuple<bool, bool, double>, std::string>>
+      best;
+  for (const RunRecord& r : d.runs) {
+    const std::string status = Str(r[Field::status]);
+    if (status == "skipped") continue;
+    const std::tuple<bool, bool, double> rank = {
+        Success(r), status == "solved" || status == "acceptable",
+        Num(r[Field::intervals])};
+    auto [it, fresh] =
+        best.try_emplace({Str(r[Field::problem_label]), Str(r[Field::method])},
+                         rank, Str(r[Field::run_key]));
+    if (!fresh && rank > it->second.first) {
+      it->second = {rank, Str(r[Field::run_key])};
+    }
+  }
+  std::set<std::string> shown;
+  for (const auto& [cell, chosen] : best) shown.insert(chosen.second);
+  nlohmann::json trajectories = nlohmann::json::object();
+  for (const nlohmann::json& row :
+       Query(store, "SELECT * FROM trajectories ORDER BY run_key")) {
+    const std::string key = Str(row["run_key"]);
+    if (!shown.count(key)) continue;
+    nlohmann::json t = {{"nx", row["nx"]}, {"nu", row["nu"]}};
+    for (const char* c : {"t", "x", "u", "dense_t", "dense_x", "dense_u",
+                          "analytic_x", "analytic_u"}) {
+      t[c] = RoundedArray(
+          nlohmann::json::parse(Str(row[c]), nullptr, false, true));
+    }
+    for (const char* c : {"state_names", "control_names", "bounds"}) {
+      t[c] = nlohmann::json::parse(Str(row[c]), nullptr, false, true);
+      if (t[c].is_discarded()) t[c] = nullptr;
+    }
+    trajectories[key] = std::move(t);
+  }
+  page["trajectories"] = std::move(trajectories);
+  return page;
+}
+
+}  // namespace
+
 const std::vector<double>& ProfileTaus() {
   static const std::vector<double> taus = {1, 1.25, 1.5, 2, 3, 5, 10, 100};
   return taus;
@@ -748,9 +1023,9 @@ Profile PerformanceProfile(
 std::string Report(const std::string& db, const std::string& format,
                    const std::string& table, const ReportSelection& selection) {
   if (format != "md" && format != "csv" && format != "json" &&
-      format != "latex") {
+      format != "latex" && format != "html") {
     throw UsageError("unknown format '" + format +
-                     "' (known: md, csv, json, latex)");
+                     "' (known: md, csv, json, latex, html)");
   }
   if (table != "runs") {
     if (table != "iterations" && table != "trajectories") {
@@ -820,13 +1095,19 @@ std::string Report(const std::string& db, const std::string& format,
     }
     return s;
   }
+  if (format == "html") {
+    return HtmlPage(PagePayload(db, d, Tables(d, columns, false)));
+  }
   std::string s;
   if (format == "md") {
     s = "## trajbench report: " + db + "\n\n" + Preamble(d, "- ") + "\n";
-    for (const Table& t : Tables(d, columns)) s += Markdown(t);
+    for (const Table& t : Tables(d, columns, false)) s += Markdown(t);
   } else {
-    s = Preamble(d, "% ");
-    for (const Table& t : Tables(d, columns)) s += Latex(t);
+    s = "% trajbench report: " + db +
+        "\n% For a document's body (\\input); its preamble needs\n"
+        "% \\usepackage{array,booktabs,graphicx,siunitx}\n" +
+        Preamble(d, "% ") + "\n";
+    for (const Table& t : Tables(d, columns, true)) s += Latex(t);
   }
   return s;
 }

@@ -208,6 +208,10 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec,
     const ProblemInfo& info = problem->info();
     r.state_names = info.state_names;
     r.control_names = info.control_names;
+    r.x_lower = info.x_lower;
+    r.x_upper = info.x_upper;
+    r.u_lower = info.u_lower;
+    r.u_upper = info.u_upper;
     if (info.has_reference) {
       r.reference = {{"objective", RealToJson(info.reference.objective)},
                      {"kind", ReferenceKindName(info.reference.kind)},
@@ -344,6 +348,15 @@ RunResult RunCell(const Registry& registry, const RunSpec& spec,
       r.trajectory.duals = Duals{};
     }
     r.metrics = ComputeMetrics(*problem, r.trajectory, spec.metric_options);
+    if (info.has_analytic_solution) {
+      std::vector<double> x(info.state_names.size()),
+          u(info.control_names.size());
+      for (double t : DenseTimes(r.trajectory)) {
+        if (!problem->AnalyticSolution(t, x.data(), u.data())) break;
+        r.analytic_x.insert(r.analytic_x.end(), x.begin(), x.end());
+        r.analytic_u.insert(r.analytic_u.end(), u.begin(), u.end());
+      }
+    }
     r.tau = grid.tau;
     if (!r.trajectory.constraint_times.empty()) {
       r.mesh_errors = MeshErrors(
@@ -730,16 +743,61 @@ nlohmann::json ToJson(const RunResult& result, bool with_trajectory) {
   return j;
 }
 
+std::vector<double> DenseTimes(const Trajectory& t) {
+  std::vector<double> times;
+  if (t.t.empty() || !t.Validate().empty()) return times;
+  const int intervals = t.num_knots() - 1;
+  const int per =
+      std::clamp(kDensePoints / std::max(intervals, 1), 1, kDenseSamples);
+  for (int k = 0; k < intervals; ++k) {
+    for (int s = 0; s < per; ++s) {
+      times.push_back(t.t[k] + (t.t[k + 1] - t.t[k]) * s / per);
+    }
+  }
+  times.push_back(t.t.back());
+  return times;
+}
+
 nlohmann::json TrajectoryJson(const RunResult& r) {
   const Trajectory& t = r.trajectory;
   if (t.t.empty()) return nullptr;
-  return {{"nx", t.nx},
-          {"nu", t.nu},
-          {"t", t.t},
-          {"x", t.x},
-          {"u", t.u},
-          {"state_names", r.state_names},
-          {"control_names", r.control_names}};
+  // Infinite bounds as null (JSON has no infinity).
+  auto bounds = [](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double b : v) {
+      a.push_back(std::isfinite(b) ? nlohmann::json(b) : nlohmann::json());
+    }
+    return a;
+  };
+  nlohmann::json j = {{"nx", t.nx},
+                      {"nu", t.nu},
+                      {"t", t.t},
+                      {"x", t.x},
+                      {"u", t.u},
+                      {"state_names", r.state_names},
+                      {"control_names", r.control_names},
+                      {"bounds",
+                       {{"x_lower", bounds(r.x_lower)},
+                        {"x_upper", bounds(r.x_upper)},
+                        {"u_lower", bounds(r.u_lower)},
+                        {"u_upper", bounds(r.u_upper)}}}};
+  const std::vector<double> times = DenseTimes(t);
+  std::vector<double> dx, du, x(t.nx), u(t.nu);
+  for (double time : times) {
+    t.State(time, x.data());
+    t.Control(time, u.data());
+    dx.insert(dx.end(), x.begin(), x.end());
+    du.insert(du.end(), u.begin(), u.end());
+  }
+  j["dense_t"] = times;
+  j["dense_x"] = dx;
+  j["dense_u"] = du;
+  if (r.analytic_x.size() == times.size() * t.nx &&
+      r.analytic_u.size() == times.size() * t.nu && !times.empty()) {
+    j["analytic_x"] = r.analytic_x;
+    j["analytic_u"] = r.analytic_u;
+  }
+  return j;
 }
 
 std::string ToText(const RunResult& r) {

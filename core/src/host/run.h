@@ -145,6 +145,12 @@ struct RunResult {
   // The problem's names of its states and controls, for the trajectory's
   // readers (plots, solve --json --trajectory).
   std::vector<std::string> state_names, control_names;
+  // The problem's state and control bounds (nx and nu each, infinite where
+  // unbounded), and its analytic optimum at DenseTimes(trajectory) (row-major
+  // per time; empty where the problem has none), for the trajectory's
+  // readers.
+  std::vector<double> x_lower, x_upper, u_lower, u_upper;
+  std::vector<double> analytic_x, analytic_u;
   // The initial guess: "ok", "failed" (the run ends) or "fallback" (it went
   // on from the problem's default guess); the initializer's reason; what the
   // initializer reported; and the harness's own metrics of the guess it
@@ -202,8 +208,21 @@ RunRecord MakeRecord(const RunResult& result, bool with_trajectory = false);
 // provenance.
 nlohmann::json ToJson(const RunResult& result, bool with_trajectory);
 
+// The times at which a trajectory's interpolant is sampled for its readers:
+// kDenseSamples per interval (fewer on grids of more than kDensePoints /
+// kDenseSamples intervals, never fewer than the knots), knots included.
+// Empty when the trajectory does not validate.
+inline constexpr int kDenseSamples = 8;
+inline constexpr int kDensePoints = 2000;
+std::vector<double> DenseTimes(const Trajectory& trajectory);
+
 // The solution's knots: {nx, nu, t, x, u, state_names, control_names}, x
-// and u row-major per knot; null if the run has no trajectory.
+// and u row-major per knot; its interpolant at DenseTimes, dense_t,
+// dense_x, dense_u (the same layout); the analytic optimum there,
+// analytic_x and analytic_u, where the problem has one; and the bounds
+// {x_lower, x_upper, u_lower, u_upper} (null where unbounded). Null if the
+// run has no trajectory. What reports and plots draw, so that the
+// interpolant's overshoot between the knots is visible.
 nlohmann::json TrajectoryJson(const RunResult& result);
 // A readable block of the same.
 std::string ToText(const RunResult& result);

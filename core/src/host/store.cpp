@@ -27,7 +27,7 @@ namespace trajbench::host {
 namespace {
 
 // Bumped when the schema changes; a database of another version is refused.
-constexpr int kSchemaVersion = 9;
+constexpr int kSchemaVersion = 10;
 
 const char* kSchema = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -45,7 +45,10 @@ CREATE TABLE IF NOT EXISTS iterations (
   PRIMARY KEY (run_key, step));
 CREATE TABLE IF NOT EXISTS trajectories (
   run_key TEXT PRIMARY KEY, nx INTEGER, nu INTEGER,
-  t TEXT, x TEXT, u TEXT, state_names TEXT, control_names TEXT);
+  t TEXT JSON, x TEXT JSON, u TEXT JSON, state_names TEXT JSON,
+  control_names TEXT JSON, bounds TEXT JSON, dense_t TEXT JSON,
+  dense_x TEXT JSON, dense_u TEXT JSON, analytic_x TEXT JSON,
+  analytic_u TEXT JSON);
 )SQL";
 
 std::string Now() {
@@ -474,7 +477,8 @@ void Store::RecordRun(int64_t experiment, RunRecord record) {
     const nlohmann::json& t = record.trajectory;
     if (t.is_object()) {
       Statement s(db_,
-                  "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+                  "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?, ?, ?, ?, "
+                  "?, ?, ?, ?, ?, ?)");
       s.Bind(1, key);
       s.Bind(2, t.value("nx", 0));
       s.Bind(3, t.value("nu", 0));
@@ -483,6 +487,17 @@ void Store::RecordRun(int64_t experiment, RunRecord record) {
       s.Bind(6, t.value("u", nlohmann::json::array()).dump());
       s.Bind(7, t.value("state_names", nlohmann::json::array()).dump());
       s.Bind(8, t.value("control_names", nlohmann::json::array()).dump());
+      s.Bind(9, t.value("bounds", nlohmann::json::object()).dump());
+      s.Bind(10, t.value("dense_t", nlohmann::json::array()).dump());
+      s.Bind(11, t.value("dense_x", nlohmann::json::array()).dump());
+      s.Bind(12, t.value("dense_u", nlohmann::json::array()).dump());
+      // Null where the problem has no analytic solution.
+      auto optional = [&](const char* key) {
+        return t.contains(key) ? nlohmann::json(t[key].dump())
+                               : nlohmann::json();
+      };
+      s.Bind(13, optional("analytic_x"));
+      s.Bind(14, optional("analytic_u"));
       s.Step(db_);
     }
     Exec("COMMIT");
