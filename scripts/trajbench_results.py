@@ -28,6 +28,7 @@ earlier on PATH, pyenv's say, may lack pandas).
 """
 import json
 import os
+import pathlib
 import sqlite3
 from dataclasses import dataclass
 
@@ -94,7 +95,9 @@ def load(db):
     not a trajbench database."""
     if not os.path.isfile(db):
         raise FileNotFoundError(f"no such database '{db}'")
-    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    # A URI (read only) with the path percent-encoded: '?', '#' or '%' in
+    # a file name would otherwise be read as URI syntax.
+    con = sqlite3.connect(pathlib.Path(db).resolve().as_uri() + "?mode=ro", uri=True)
     try:
         try:
             tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}

@@ -48,10 +48,22 @@
 
     // Charts: the profiles, and per problem convergence, trajectories and
     // a history, each with something drawn.
-    const charts = Array.from(document.querySelectorAll("svg.chart"));
-    const empty = charts.filter((c) => !c.querySelector("g.series path, g.series circle, g.series rect, g.series polygon"));
-    check(charts.length >= 2 + 5 * EXPECT.problems, `${charts.length} charts`);
-    check(empty.length === 0, `every chart draws data (${empty.length} empty)`);
+    // Expected: two profiles (one panel each with at most 8 methods), and
+    // per problem two convergence plots, one per state and control, and
+    // two of the history.
+    let expected = 2;
+    for (const s of sections) {
+      const name = s.querySelector("h2").textContent;
+      const run = data.runs.find((r) => r.problem === name && r.key in data.trajectories);
+      const t = run ? data.trajectories[run.key] : { nx: 0, nu: 0 };
+      expected += 2 + t.nx + t.nu + (data.runs.some((r) => r.problem === name && r.key in data.histories) ? 2 : 0);
+    }
+    const figures = Array.from(document.querySelectorAll("figure.chart-block"));
+    const empty = figures.filter((f) => f.querySelector("p.empty") ||
+      !f.querySelector("svg.chart g.series path, svg.chart g.series circle, svg.chart g.series rect, svg.chart g.series polygon"));
+    check(figures.length === expected, `${figures.length} charts, ${expected} expected`);
+    check(empty.length === 0, `every chart draws data (${empty.length} empty: ` +
+          empty.map((f) => f.querySelector("figcaption").textContent).join("; ") + ")");
     const profileLegend = document.querySelector("#profiles .legend").textContent;
     check(/\d+ of \d+ failed/.test(profileLegend), "the profiles' legend names the failures");
     check(document.querySelectorAll("svg.chart line.bound").length > 0, "bounds drawn");

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <optional>
@@ -447,6 +448,13 @@ std::vector<Table> PivotTables(const Data& d) {
       {"gap",
        "Median absolute gap to the reference per method and problem (over "
        "the successful runs)"}};
+  // One summary per method and problem, for all three metrics.
+  std::map<std::pair<std::string, std::string>, nlohmann::json> cells;
+  for (const std::string& m : d.methods) {
+    for (const std::string& p : d.problems) {
+      cells[{m, p}] = Summarize(d.runs, m, &p);
+    }
+  }
   for (const Metric& metric : metrics) {
     for (size_t first = 0; first < d.problems.size(); first += kPivotProblems) {
       const size_t last = std::min(d.problems.size(), first + kPivotProblems);
@@ -466,7 +474,7 @@ std::vector<Table> PivotTables(const Data& d) {
       for (const std::string& m : d.methods) {
         std::vector<std::string> row = {m};
         for (size_t p = first; p < last; ++p) {
-          const nlohmann::json s = Summarize(d.runs, m, &d.problems[p]);
+          const nlohmann::json& s = cells.at({m, d.problems[p]});
           const int runs = s["runs"].get<int>();
           if (runs == 0) {
             row.push_back("-");
@@ -554,7 +562,7 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
         t.rows.push_back(std::move(row));
       }
       if (latex) {
-        t.label = "problem-" + Slug(p);
+        t.label = "problem-" + (Slug(p).empty() ? "unnamed" : Slug(p));
         t.group_column = 1;
       }
       tables.push_back(std::move(t));
@@ -595,7 +603,7 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
             ". (!): the solver claimed success on a trajectory the harness "
             "measures infeasible";
       }
-      t.label = "problem-" + Slug(p);
+      t.label = "problem-" + (Slug(p).empty() ? "unnamed" : Slug(p));
       t.group_column = with_seed ? 2 : 1;
     }
     tables.push_back(std::move(t));
@@ -608,6 +616,7 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
       "beyond the gap tolerance; infeasible lists the failing parts; time: "
       "shifted geometric mean, shift {} s, failures at the time limit)",
       kTimeShift);
+  s.label = "summary";
   s.header = {"method",          "runs",         "successes",
               "success rate",    "local optima", "uncertified",
               "infeasible",      "failed",       "time sgm [s]",
@@ -621,7 +630,6 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
     if (!parts.empty()) {
       infeasible += " (" + fmt::format("{}", fmt::join(parts, ", ")) + ")";
     }
-    s.label = "summary";
     s.rows.push_back(
         {Str(m["method"]), Str(m["runs"]), Str(m["successes"]),
          fmt::format("{:.0f}%", 100 * m["success_rate"].get<double>()),
@@ -695,6 +703,14 @@ std::vector<Table> Tables(const Data& d, const std::vector<Field>& columns,
               "; every run from the initial guess " + *initializers.begin();
         }
       }
+    }
+    // Labels unique in the report: a repeated key (problems whose names
+    // differ only in punctuation) gets -2, -3, ...
+    std::map<std::string, int> seen;
+    for (Table& t : tables) {
+      if (t.label.empty()) continue;
+      const int n = ++seen[t.label];
+      if (n > 1) t.label += fmt::format("-{}", n);
     }
     // Tables of methods: the transcription heads a group of rows, the
     // solver fills the column (half a method's width).
@@ -839,7 +855,8 @@ namespace {
 // null for NaN and infinities (JSON has neither).
 nlohmann::json Rounded(double v) {
   if (!std::isfinite(v)) return nullptr;
-  return std::stod(fmt::format("{:.6g}", v));
+  // strtod, not stod: a subnormal is out of stod's range (it throws).
+  return std::strtod(fmt::format("{:.6g}", v).c_str(), nullptr);
 }
 
 nlohmann::json RoundedArray(const nlohmann::json& values) {
@@ -937,13 +954,20 @@ nlohmann::json PagePayload(const std::string& db, const Data& d,
   }
   page["histories"] = std::move(histories);
 
-  // The best run per problem and method, by (success, converged, N).
+  // The best run per problem and method, by (success, converged, N),
+  // among the runs that stored a trajectory (a merged database may hold
+  // runs made with --no-trajectories).
+  std::set<std::string> stored;
+  for (const nlohmann::json& row :
+       Query(store, "SELECT run_key FROM trajectories")) {
+    stored.insert(Str(row["run_key"]));
+  }
   std::map<std::pair<std::string, std::string>,
            std::pair<std::tuple<bool, bool, double>, std::string>>
       best;
   for (const RunRecord& r : d.runs) {
     const std::string status = Str(r[Field::status]);
-    if (status == "skipped") continue;
+    if (status == "skipped" || !stored.count(Str(r[Field::run_key]))) continue;
     const std::tuple<bool, bool, double> rank = {
         Success(r), status == "solved" || status == "acceptable",
         Num(r[Field::intervals])};

@@ -197,6 +197,17 @@ std::string LatexEscape(const std::string& in) {
       case '^':
         s += "\\textasciicircum{}";
         break;
+      // Text-mode glyphs: in the default OT1 encoding the characters
+      // themselves print as other ones.
+      case '<':
+        s += "\\textless{}";
+        break;
+      case '>':
+        s += "\\textgreater{}";
+        break;
+      case '|':
+        s += "\\textbar{}";
+        break;
       case '\n':
       case '\r':
         s += ' ';

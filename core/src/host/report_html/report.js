@@ -160,12 +160,15 @@
       block.appendChild(el("p", { class: "empty" }, "no data to draw (no converged run with a finite value)"));
       return block;
     }
-    let ylo = Math.min(...pts.map((p) => p[1])), yhi = Math.max(...pts.map((p) => p[1]));
+    // Loops, not Math.min(...pts): a spread of a fine grid's points
+    // exceeds the engine's argument limit.
+    const extent = (i) => pts.reduce(([lo, hi], p) => [Math.min(lo, p[i]), Math.max(hi, p[i])], [Infinity, -Infinity]);
+    const [xlo, xhi] = extent(0);
+    let [ylo, yhi] = extent(1);
     const span = yhi - ylo || Math.abs(yhi) || 1;
     const hlines = (opts.hlines || []).filter((h) => finite(h.y) && h.y >= ylo - 0.5 * span && h.y <= yhi + 0.5 * span);
     for (const h of hlines) { ylo = Math.min(ylo, h.y); yhi = Math.max(yhi, h.y); }
-    const xa = axis(opts.xmin ?? Math.min(...pts.map((p) => p[0])), opts.xmax ?? Math.max(...pts.map((p) => p[0])),
-                    opts.xlog, opts.xbase);
+    const xa = axis(opts.xmin ?? xlo, opts.xmax ?? xhi, opts.xlog, opts.xbase);
     const ya = axis(opts.ymin ?? ylo, opts.ymax ?? yhi, opts.ylog);
     const X = (v) => L + xa.map(v) * (W - L - R), Y = (v) => H - B - ya.map(v) * (H - T - B);
     const grid = svg("g", { class: "axes" });
